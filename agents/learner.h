@@ -40,13 +40,22 @@ struct UpdateStats {
   float importance_weight_mean = 0;  // over all (i, k != i) pairs and samples; 0 for IAC/SNAC
   float importance_weight_min = 0;
   float importance_weight_max = 0;
+  float importance_weight_frac_above_10 = 0;  // fraction of those weights > 10 (before any is_clip)
 };
 
+// Exactly one of num_actions (a Categorical policy over Discrete(n)) and
+// action_dim (a diagonal Gaussian policy over a Box of that many floats) is
+// positive.
 struct LearnerShape {
   int num_agents = 0;
   int obs_size = 0;
-  int num_actions = 0;  // Discrete(n) per agent
+  int num_actions = 0;  // Discrete(n) per agent; 0 for a continuous learner
+  int action_dim = 0;   // Box dimensions per agent; 0 for a discrete learner
   int num_envs = 0;     // parallel environments in the rollout
+
+  bool continuous() const { return action_dim > 0; }
+  // Outputs of the policy head per agent: logits (discrete) or means (continuous).
+  int head() const { return continuous() ? action_dim : num_actions; }
 };
 
 class Learner {
@@ -65,9 +74,13 @@ class Learner {
 
   // Sets the first observations of the rollout (`[env][agent][feature]`).
   virtual void start(const float* obs) = 0;
-  // Samples one action per env and agent (`[env][agent]`) from the current
-  // observations, without autograd.
+  // Samples one action per env and agent from the current observations,
+  // without autograd: `[env][agent]` integers for a discrete learner,
+  // `[env][agent][action_dim]` floats for a continuous one (the unclipped
+  // Gaussian sample; the environment clips it to its Box). Calling the
+  // overload of the other kind throws std::runtime_error.
   virtual void act(int* actions) = 0;
+  virtual void act(float* actions) = 0;
   // Records the step's result: next observations `[env][agent][feature]`,
   // rewards `[env][agent]`, `ended[env]` (episode over, by env or limit) and
   // `truncated[env]` (the end was a time limit: bootstrap).
@@ -82,11 +95,18 @@ class Learner {
   // evaluation generator, which only `seed_eval` sets: an evaluation's
   // randomness depends on the seed it is given, never on earlier evaluations
   // or on training.
+  // The float overload writes `[n][agent][action_dim]`; greedy is the mean.
   virtual void act_eval(const float* obs, int n, int* actions, bool greedy) = 0;
+  virtual void act_eval(const float* obs, int n, float* actions, bool greedy) = 0;
   virtual void seed_eval(std::uint64_t seed) = 0;
-  // The networks' outputs for `obs` `[n][agent][feature]`: action logits
-  // `[n][agent][num_actions]` and values `[n][agent]` (no autograd).
-  virtual void forward_eval(const float* obs, int n, float* logits, float* values) = 0;
+  // The networks' outputs for `obs` `[n][agent][feature]`: the policy head
+  // `[n][agent][head()]` (logits, or Gaussian means) and values `[n][agent]`
+  // (no autograd).
+  virtual void forward_eval(const float* obs, int n, float* head, float* values) = 0;
+  // Continuous learners: every agent's log standard deviations
+  // `[agent][action_dim]` (state-independent parameters). Throws for a
+  // discrete learner.
+  virtual void log_std(float* out) const = 0;
 
   // Every agent's model and optimiser, the learner's generator and the
   // rollout storage position, to/from one file (written to a temporary file and

@@ -50,8 +50,9 @@ struct LearnerShape {
   int num_agents = 0;
   int obs_size = 0;
   int num_actions = 0;  // Discrete(n) per agent; 0 for a continuous learner
-  int action_dim = 0;   // Box dimensions per agent; 0 for a discrete learner
   int num_envs = 0;     // parallel environments in the rollout
+  int action_dim = 0;   // Box dimensions per agent; 0 for a discrete learner (last, so that
+                        // brace-initialised discrete shapes {N, D, A, E} keep their meaning)
 
   bool continuous() const { return action_dim > 0; }
   // Outputs of the policy head per agent: logits (discrete) or means (continuous).

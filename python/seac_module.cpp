@@ -121,7 +121,7 @@ class EnvCore {
       if (f.size() != static_cast<py::ssize_t>(env_->num_agents()) * as.dims())
         throw std::runtime_error("actions: " + std::to_string(f.size()) + " values, this environment takes " +
                                  std::to_string(env_->num_agents() * as.dims()));
-      env_->step_continuous(f.data());
+      env_->step(f.data());
       return;
     }
     const int* data = discrete_actions(actions, {env_->num_agents(), as.dims()}, as.nvec, buf_, "actions");

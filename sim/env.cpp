@@ -39,8 +39,37 @@ void check_state_params(const std::string& ctx, const nlohmann::json& mine, cons
   throw Error(ctx + "\"params\" differ from this environment's (\"" + diff + ")");
 }
 
-void Env::step_continuous(const float* /*controls*/) {
-  throw Error(family() + ": this environment has no continuous-control interface; use discrete actions");
+void Env::step(Actions actions) {
+  if (action_space_.discrete()) {
+    if (actions.is_float())
+      throw Error(family() + ": this world takes integer actions (" + std::to_string(action_space_.dims()) +
+                  " per agent), got floats" +
+                  (family().rfind("mj-", 0) == 0 ? "; make it with control=continuous for float controls" : ""));
+    step_discrete(actions.ints());
+  } else {
+    if (!actions.is_float())
+      throw Error(family() + ": this world takes float actions (control=continuous: a Box of " +
+                  std::to_string(action_space_.dims()) + " per agent), got integers");
+    step_box(actions.floats());
+  }
+}
+
+void Env::step_box(const float* /*actions*/) {
+  throw Error(family() + ": this world has no continuous controls");
+}
+
+void Env::clip_to_box(const float* actions, float* out) const {
+  const int dims = action_space_.dims();
+  for (int i = 0; i < num_agents_ * dims; ++i) {
+    const float a = actions[i];
+    const int c = i % dims;
+    if (!std::isfinite(a))
+      throw Error(family() + ": control " + std::to_string(c) + " of agent " + std::to_string(i / dims) +
+                  " is " + (std::isnan(a) ? "NaN" : a > 0 ? "+infinity" : "-infinity"));
+    const float lo = action_space_.low[static_cast<std::size_t>(c)];
+    const float hi = action_space_.high[static_cast<std::size_t>(c)];
+    out[i] = a < lo ? lo : a > hi ? hi : a;
+  }
 }
 
 void Env::init_buffers(int num_agents, BoxSpace obs_space, ActionSpace action_space) {

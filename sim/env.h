@@ -5,7 +5,7 @@
 //
 //   env.reset(seed);              // or env.reset() to continue the generator
 //   while (!env.done()) {
-//     env.step(actions);          // actions: num_agents() * action_space().dims() ints
+//     env.step(actions);          // num_agents() * action_space().dims() ints or floats
 //     env.obs(i); env.rewards();  // read, never copied out by the env
 //   }
 //
@@ -15,6 +15,7 @@
 // learners lay agents out as `[agent][feature]` without padding.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -59,13 +60,34 @@ struct ActionSpace {
   std::vector<float> high;
 
   bool discrete() const { return !nvec.empty(); }
-  // Number of numbers one agent's action takes in `step`/`step_continuous`.
+  // Number of numbers one agent's action takes in `step`.
   int dims() const {
     return discrete() ? static_cast<int>(nvec.size())
                       : static_cast<int>(low.size());
   }
   // Choices of the first component (the movement action for discrete worlds).
   int n() const { return discrete() ? nvec[0] : 0; }
+};
+
+// A joint action as `Env::step` takes it: agent-major,
+// `action_space().dims()` numbers per agent, integers for a discrete space
+// and floats for a Box. It converts implicitly from either pointer, so that
+// `env.step(ints)` and `env.step(floats)` are the same call.
+class Actions {
+ public:
+  Actions(const int* ints) : ints_(ints) {}        // NOLINT: implicit by design
+  Actions(const float* floats) : floats_(floats) {}  // NOLINT: implicit by design
+  bool is_float() const { return floats_ != nullptr; }
+  const int* ints() const { return ints_; }
+  const float* floats() const { return floats_; }
+  // The same kind of pointer, `offset` numbers further.
+  Actions advanced(std::size_t offset) const {
+    return floats_ ? Actions(floats_ + offset) : Actions(ints_ + offset);
+  }
+
+ private:
+  const int* ints_ = nullptr;
+  const float* floats_ = nullptr;
 };
 
 class Env {
@@ -93,13 +115,13 @@ class Env {
     reset();
   }
 
-  // Applies one joint action: agent-major, `action_space().dims()` integers
-  // per agent. Out-of-range values throw `Error`. Writes observations,
-  // rewards and the end flags.
-  virtual void step(const int* actions) = 0;
-  // Continuous controls in [-1, 1], agent-major. Worlds without a continuous
-  // interface throw `Error`.
-  virtual void step_continuous(const float* controls);
+  // Applies one joint action: agent-major, `action_space().dims()` numbers
+  // per agent, integers when the action space is discrete, floats when it
+  // is a Box (a MuJoCo world with `control=continuous`). Actions of the
+  // other kind throw `Error` naming the world's kind. Integers out of range
+  // throw; floats outside the Box are clipped to it, NaN or infinity throws
+  // naming agent and component. Writes observations, rewards and end flags.
+  void step(Actions actions);
 
   // Observation of agent `i`: `obs_size()` floats, valid until the next
   // reset/step/set_state.
@@ -134,6 +156,13 @@ class Env {
   Env() = default;
   // Called by constructors once sizes are known; allocates every buffer.
   void init_buffers(int num_agents, BoxSpace obs_space, ActionSpace action_space);
+  // The two halves of `step`, called only with the kind `action_space()`
+  // takes. A world with a Box action space overrides `step_box`.
+  virtual void step_discrete(const int* actions) = 0;
+  virtual void step_box(const float* actions);
+  // For `step_box`: `actions` clipped to the Box into `out`; NaN or
+  // infinity throws Error naming the agent and component.
+  void clip_to_box(const float* actions, float* out) const;
   float* obs_mut(int i) { return obs_.data() + static_cast<std::size_t>(i) * obs_size_; }
   float* rewards_mut() { return rewards_.data(); }
   void set_done(bool d) { done_ = d; }

@@ -49,14 +49,14 @@ void VectorEnv::reset(std::uint64_t seed) {
   finished_.clear();
 }
 
-void VectorEnv::step(const int* actions) {
+void VectorEnv::step(Actions actions) {
   finished_.clear();
   const int agents = num_agents();
   const int per_env = agents * action_space().dims();
   for (int i = 0; i < num_envs(); ++i) {
     const auto ui = static_cast<std::size_t>(i);
     Env& e = *envs_[ui];
-    e.step(actions + static_cast<std::size_t>(i) * per_env);
+    e.step(actions.advanced(static_cast<std::size_t>(i) * per_env));
     const float* r = e.rewards();
     float* out_r = rewards_.data() + ui * agents;
     float* ret = returns_.data() + ui * agents;

@@ -48,8 +48,9 @@ class VectorEnv {
 
   // Seeds copy i with seed + i and resets all; writes observations.
   void reset(std::uint64_t seed);
-  // One joint action per copy, `[env][agent][dims]`.
-  void step(const int* actions);
+  // One joint action per copy, `[env][agent][dims]`: integers or floats as
+  // the copies' action space takes (see Env::step), never copied.
+  void step(Actions actions);
 
   // `[env][agent][feature]`, the observation to act on next.
   const float* obs() const { return obs_.data(); }

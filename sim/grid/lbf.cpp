@@ -436,7 +436,7 @@ void LbfEnv::reset() {
   write_observations();
 }
 
-void LbfEnv::step(const int* actions) {
+void LbfEnv::step_discrete(const int* actions) {
   const int n = config_.players;
   const int rows = config_.rows, cols = config_.cols;
   for (int i = 0; i < n; ++i)

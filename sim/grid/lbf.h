@@ -73,7 +73,6 @@ class LbfEnv final : public Env {
   void seed(std::uint64_t seed) override;
   void reset() override;
   using Env::reset;  // reset(seed)
-  void step(const int* actions) override;
   nlohmann::json state() const override;
   void set_state(const nlohmann::json& state) override;
   void write_observations() override;
@@ -90,6 +89,9 @@ class LbfEnv final : public Env {
   int food(int row, int col) const { return field_[static_cast<std::size_t>(row) * config_.cols + col]; }
   int current_step() const { return current_step_; }
   int food_spawned() const { return food_spawned_; }
+
+ protected:
+  void step_discrete(const int* actions) override;
 
  private:
   LbfConfig config_;

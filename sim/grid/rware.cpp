@@ -571,7 +571,7 @@ void RwareEnv::recalc_grid() {
 
 // ------------------------------------------------------------------ step
 
-void RwareEnv::step(const int* actions) {
+void RwareEnv::step_discrete(const int* actions) {
   const int n = num_agents();
   const int dims = 1 + config_.msg_bits;
   for (int i = 0; i < n; ++i) {

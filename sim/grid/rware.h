@@ -76,7 +76,6 @@ class RwareEnv final : public Env {
   void seed(std::uint64_t seed) override;
   using Env::reset;
   void reset() override;
-  void step(const int* actions) override;
   nlohmann::json state() const override;
   void set_state(const nlohmann::json& state) override;
   void write_observations() override;
@@ -129,6 +128,9 @@ class RwareEnv final : public Env {
     set_truncated(false);
     write_observations();
   }
+
+ protected:
+  void step_discrete(const int* actions) override;
 
  private:
   RwareConfig config_;

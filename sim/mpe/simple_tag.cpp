@@ -185,7 +185,7 @@ void MpeSimpleTagEnv::reset() {
   write_observations();
 }
 
-void MpeSimpleTagEnv::step(const int* actions) {
+void MpeSimpleTagEnv::step_discrete(const int* actions) {
   const int na = config_.num_adversaries;
   for (int i = 0; i < na; ++i)
     if (actions[i] < 0 || actions[i] >= kActions)

@@ -125,7 +125,6 @@ class MpeSimpleTagEnv final : public Env {
   void reset() override;
   using Env::reset;
   // One action per predator; the prey act by the `prey` parameter / policy.
-  void step(const int* actions) override;
   nlohmann::json state() const override;
   void set_state(const nlohmann::json& state) override;
   void write_observations() override;
@@ -155,6 +154,9 @@ class MpeSimpleTagEnv final : public Env {
 
   // simple_tag's `bound` (the soft wall penalty of one |coordinate|).
   static double bound(double x);
+
+ protected:
+  void step_discrete(const int* actions) override;
 
  private:
   void advance();  // the world's step with actions_ set, then rewards and observations

@@ -5,6 +5,7 @@
 #include <initializer_list>
 #include <string>
 
+#include <mujoco/mujoco.h>
 #include <nlohmann/json.hpp>
 
 #include "sim/env.h"
@@ -45,6 +46,37 @@ inline void read_bool(const nlohmann::json& p, const char* key, bool& out, const
   const auto& v = p.at(key);
   if (!v.is_boolean()) throw Error(family + " params: " + key + " must be true or false, got " + v.dump());
   out = v.get<bool>();
+}
+
+// How a MuJoCo world is driven (`control=`): the discrete action set through
+// the world's adapter, or its actuators' native controls as a Box.
+enum class Control { kDiscrete, kContinuous };
+
+inline const char* control_name(Control c) { return c == Control::kContinuous ? "continuous" : "discrete"; }
+
+inline void read_control(const nlohmann::json& p, Control& out, const std::string& family) {
+  if (!p.contains("control")) return;
+  const auto& v = p.at("control");
+  if (v == "discrete") {
+    out = Control::kDiscrete;
+  } else if (v == "continuous") {
+    out = Control::kContinuous;
+  } else {
+    throw Error(family + " params: control must be \"discrete\" or \"continuous\", got " + v.dump());
+  }
+}
+
+// The Box of one agent's native controls: the ctrlrange of `count`
+// consecutive actuators from `first` (every one must be ctrllimited).
+inline ActionSpace actuator_box(const mjModel* m, int first, int count, const std::string& family) {
+  ActionSpace a;
+  for (int k = first; k < first + count; ++k) {
+    if (!m->actuator_ctrllimited[k])
+      throw Error(family + " model: actuator " + std::to_string(k) + " has no ctrlrange");
+    a.low.push_back(static_cast<float>(m->actuator_ctrlrange[2 * k]));
+    a.high.push_back(static_cast<float>(m->actuator_ctrlrange[2 * k + 1]));
+  }
+  return a;
 }
 
 }  // namespace seac::sim::physics

@@ -41,7 +41,7 @@ double border_penalty(double x, double edge) {
 
 MjPredatorPreyConfig MjPredatorPreyConfig::from_json(const json& p) {
   physics::reject_unknown(p, {"n_predators", "n_obstacles", "max_cycles", "prey_speed",
-                              "boundary_penalty", "timestep"},
+                              "boundary_penalty", "timestep", "control"},
                           kFamily);
   MjPredatorPreyConfig c;
   physics::read_int(p, "n_predators", c.n_predators, kFamily);
@@ -50,6 +50,7 @@ MjPredatorPreyConfig MjPredatorPreyConfig::from_json(const json& p) {
   physics::read_double(p, "prey_speed", c.prey_speed, kFamily);
   physics::read_double(p, "boundary_penalty", c.boundary_penalty, kFamily);
   physics::read_double(p, "timestep", c.timestep, kFamily);
+  physics::read_control(p, c.control, kFamily);
   c.validate();
   return c;
 }
@@ -57,7 +58,8 @@ MjPredatorPreyConfig MjPredatorPreyConfig::from_json(const json& p) {
 json MjPredatorPreyConfig::to_json() const {
   return json{{"n_predators", n_predators}, {"n_obstacles", n_obstacles},
               {"max_cycles", max_cycles},   {"prey_speed", prey_speed},
-              {"boundary_penalty", boundary_penalty}, {"timestep", timestep}};
+              {"boundary_penalty", boundary_penalty}, {"timestep", timestep},
+              {"control", physics::control_name(control)}};
 }
 
 void MjPredatorPreyConfig::validate() const {
@@ -144,8 +146,10 @@ MjPredatorPreyEnv::MjPredatorPreyEnv(MjPredatorPreyConfig config) : config_(std:
   const float inf = std::numeric_limits<float>::infinity();
   BoxSpace space{std::vector<float>(static_cast<std::size_t>(obs), -inf),
                  std::vector<float>(static_cast<std::size_t>(obs), inf)};
-  init_buffers(config_.n_predators, std::move(space), ActionSpace{{adapter::kParticleActions}, {}, {}});
-  continuous_space_ = ActionSpace{{}, {-1.0f, -1.0f}, {1.0f, 1.0f}};
+  init_buffers(config_.n_predators, std::move(space),
+               config_.control == physics::Control::kContinuous
+                   ? physics::actuator_box(m, act_[0], 2, kFamily)
+                   : ActionSpace{{adapter::kParticleActions}, {}, {}});
   controls_.assign(static_cast<std::size_t>(2 * config_.n_predators), 0.0f);
   placed_.reserve(static_cast<std::size_t>(3 * (entities_ + config_.n_obstacles)));
   reset();
@@ -275,7 +279,7 @@ void MjPredatorPreyEnv::advance(const float* u) {
   write_observations();
 }
 
-void MjPredatorPreyEnv::step(const int* actions) {
+void MjPredatorPreyEnv::step_discrete(const int* actions) {
   if (done()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
   for (int i = 0; i < config_.n_predators; ++i) {
     const int a = actions[i];
@@ -287,15 +291,9 @@ void MjPredatorPreyEnv::step(const int* actions) {
   advance(controls_.data());
 }
 
-void MjPredatorPreyEnv::step_continuous(const float* controls) {
+void MjPredatorPreyEnv::step_box(const float* controls) {
   if (done()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
-  for (int i = 0; i < 2 * config_.n_predators; ++i) {
-    const float c = controls[i];
-    if (!(c >= -1.0f && c <= 1.0f))
-      throw Error(std::string(kFamily) + ": control " + std::to_string(i % 2) + " of agent " +
-                  std::to_string(i / 2) + " must be in [-1, 1], got " + std::to_string(c));
-    controls_[static_cast<std::size_t>(i)] = c;
-  }
+  clip_to_box(controls, controls_.data());
   advance(controls_.data());
 }
 

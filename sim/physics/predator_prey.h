@@ -31,7 +31,9 @@
 //   obstacle), other agents' positions relative to it (other predators in
 //   order, then the prey; 2 each), prey velocity (2): 16 floats by default.
 // - Actions: discrete MPE set per predator (sim/adapter/particle_actions.h),
-//   or continuous (x, y) controls in [-1, 1] via step_continuous.
+//   with control=discrete (the default); with control=continuous the action
+//   space is a Box of the two motors' ctrlrange ([-1, 1] each: x then y
+//   force, times the gear = mass * accel), floats outside it are clipped.
 #pragma once
 
 #include <cstdint>
@@ -42,6 +44,7 @@
 
 #include "sim/env.h"
 #include "sim/physics/mujoco_util.h"
+#include "sim/physics/params.h"
 
 namespace seac::sim {
 
@@ -52,6 +55,7 @@ struct MjPredatorPreyConfig {
   double prey_speed = 0.5;      // prey accel and max-speed scale, in (0, 1]
   double boundary_penalty = 1.0;  // weight of the leaving-the-arena penalty, >= 0
   double timestep = 0.02;       // MuJoCo timestep (s); 0.1 / timestep must be an integer
+  physics::Control control = physics::Control::kDiscrete;  // control=discrete|continuous
 
   static MjPredatorPreyConfig from_json(const nlohmann::json& params);
   nlohmann::json to_json() const;
@@ -66,16 +70,11 @@ class MjPredatorPreyEnv final : public Env {
   void seed(std::uint64_t seed) override;
   void reset() override;
   using Env::reset;
-  void step(const int* actions) override;
-  // Two controls per predator in [-1, 1] (x then y force, scaled by accel).
-  void step_continuous(const float* controls) override;
   nlohmann::json state() const override;
   void set_state(const nlohmann::json& state) override;
   void write_observations() override;
 
   const MjPredatorPreyConfig& config() const { return config_; }
-  // The continuous action space of one predator: 2 controls in [-1, 1].
-  const ActionSpace& continuous_action_space() const { return continuous_space_; }
   // The MuJoCo scene, for rendering (read only).
   const mjModel* model() const { return model_.get(); }
   const mjData* data() const { return data_.get(); }
@@ -92,6 +91,10 @@ class MjPredatorPreyEnv final : public Env {
   // The generated MJCF of a configuration (for tests and `seac render`).
   static std::string scene_xml(const MjPredatorPreyConfig& config);
 
+ protected:
+  void step_discrete(const int* actions) override;
+  void step_box(const float* actions) override;
+
  private:
   void advance(const float* predator_controls);
   void prey_controls(double* u) const;
@@ -101,7 +104,6 @@ class MjPredatorPreyEnv final : public Env {
   MjPredatorPreyConfig config_;
   physics::ModelPtr model_;
   physics::DataPtr data_;
-  ActionSpace continuous_space_;
   int substeps_ = 5;
   int entities_ = 0;                 // predators + prey
   std::vector<int> qadr_, dadr_;     // per entity: qpos / qvel address of the x joint

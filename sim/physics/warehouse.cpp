@@ -66,11 +66,12 @@ MjRwareConfig MjRwareConfig::from_json(const json& p) {
   if (!p.is_object()) throw Error(std::string(kFamily) + " params: expected an object, got " + p.dump());
   MjRwareConfig c;
   json grid = p;
-  for (const char* k : {"timestep", "control_period", "continuous_features"}) grid.erase(k);
+  for (const char* k : {"timestep", "control_period", "continuous_features", "control"}) grid.erase(k);
   c.grid = RwareConfig::from_json(grid);
   physics::read_double(p, "timestep", c.timestep, kFamily);
   physics::read_double(p, "control_period", c.control_period, kFamily);
   physics::read_bool(p, "continuous_features", c.continuous_features, kFamily);
+  physics::read_control(p, c.control, kFamily);
   c.validate();
   return c;
 }
@@ -80,6 +81,7 @@ json MjRwareConfig::to_json() const {
   j["timestep"] = timestep;
   j["control_period"] = control_period;
   j["continuous_features"] = continuous_features;
+  j["control"] = physics::control_name(control);
   return j;
 }
 
@@ -227,14 +229,25 @@ MjRwareEnv::MjRwareEnv(MjRwareConfig config) : config_(std::move(config)), grid_
   order_.resize(static_cast<std::size_t>(n));
   dist_.resize(static_cast<std::size_t>(n));
 
-  BoxSpace space = grid_.observation_space();
-  if (config_.continuous_features) {
-    const float inf = std::numeric_limits<float>::infinity();
-    space.low.insert(space.low.end(), 8, -inf);
-    space.high.insert(space.high.end(), 8, inf);
+  const float inf = std::numeric_limits<float>::infinity();
+  counts_.robots = std::min(n - 1, 4);
+  counts_.shelves = std::min(shelves, 6);
+  counts_.requested = std::min(config_.grid.request_queue_size, 2);
+  counts_.goals = static_cast<int>(grid_.goals().size());
+  near_.reserve(static_cast<std::size_t>(std::max(n, shelves)));
+  clipped_.assign(static_cast<std::size_t>(4 * n), 0.0f);
+  if (config_.control == physics::Control::kContinuous) {
+    const auto size = static_cast<std::size_t>(counts_.size());
+    init_buffers(n, BoxSpace{std::vector<float>(size, -inf), std::vector<float>(size, inf)},
+                 physics::actuator_box(m, robots_[0].act, 4, kFamily));
+  } else {
+    BoxSpace space = grid_.observation_space();
+    if (config_.continuous_features) {
+      space.low.insert(space.low.end(), 8, -inf);
+      space.high.insert(space.high.end(), 8, inf);
+    }
+    init_buffers(n, std::move(space), grid_.action_space());
   }
-  init_buffers(n, std::move(space), grid_.action_space());
-  continuous_space_ = ActionSpace{{}, std::vector<float>(4, -1.0f), std::vector<float>(4, 1.0f)};
   grid_agents_ = grid_.agents();
   grid_shelves_ = grid_.shelves();
   reset();
@@ -573,6 +586,10 @@ void MjRwareEnv::colour_requests() {
 }
 
 void MjRwareEnv::write_features() {
+  if (config_.control == physics::Control::kContinuous) {
+    write_continuous_obs();
+    return;
+  }
   const int base = grid_.obs_size();
   for (int i = 0; i < num_agents(); ++i) {
     float* o = obs_mut(i);
@@ -591,12 +608,107 @@ void MjRwareEnv::write_features() {
   }
 }
 
+// The continuous-mode observation of robot i, in its own frame (forward =
+// heading, left = heading + 90 degrees); distances in m, speeds in m/s:
+//   self (10): x, y (world), cos and sin of the heading, forward and left
+//     speed, yaw rate (rad/s), lift height, carrying (0/1), the carried
+//     shelf is requested (0/1);
+//   per nearest other robot (6 each, nearest first): present, dx, dy,
+//     relative velocity (dvx, dvy), carrying;
+//   per nearest shelf not carried by i (5 each): present, dx, dy,
+//     requested, carried by another robot;
+//   per nearest requested shelf not carried by i (3 each): present, dx, dy;
+//   per goal, in rware's order (2 each): dx, dy.
+// Slots with nothing to fill (fewer robots or requests) are all zero.
+void MjRwareEnv::write_continuous_obs() {
+  const int n = num_agents();
+  const int shelves = num_shelves();
+  for (int i = 0; i < n; ++i) {
+    float* o = obs_mut(i);
+    const adapter::Pose2 p = robot_pose(i), v = robot_velocity(i);
+    const double c = std::cos(p.yaw), sn = std::sin(p.yaw);
+    // world vector -> robot frame
+    auto fx = [&](double x, double y) { return static_cast<float>(c * x + sn * y); };
+    auto fy = [&](double x, double y) { return static_cast<float>(-sn * x + c * y); };
+    const int carried = robots_[static_cast<std::size_t>(i)].carrying;
+    auto requested = [&](int j) {
+      return std::find(request_queue_.begin(), request_queue_.end(), j) != request_queue_.end();
+    };
+    *o++ = static_cast<float>(p.x);
+    *o++ = static_cast<float>(p.y);
+    *o++ = static_cast<float>(c);
+    *o++ = static_cast<float>(sn);
+    *o++ = fx(v.x, v.y);
+    *o++ = fy(v.x, v.y);
+    *o++ = static_cast<float>(v.yaw);
+    *o++ = static_cast<float>(lift_height(i));
+    *o++ = carried >= 0 ? 1.0f : 0.0f;
+    *o++ = carried >= 0 && requested(carried) ? 1.0f : 0.0f;
+    // nearest robots
+    near_.clear();
+    for (int k = 0; k < n; ++k) {
+      if (k == i) continue;
+      const adapter::Pose2 q = robot_pose(k);
+      near_.emplace_back(std::hypot(q.x - p.x, q.y - p.y), k);
+    }
+    std::sort(near_.begin(), near_.end());
+    for (int s = 0; s < counts_.robots; ++s) {
+      if (s >= static_cast<int>(near_.size())) {
+        o = std::fill_n(o, 6, 0.0f);
+        continue;
+      }
+      const int k = near_[static_cast<std::size_t>(s)].second;
+      const adapter::Pose2 q = robot_pose(k), w = robot_velocity(k);
+      *o++ = 1.0f;
+      *o++ = fx(q.x - p.x, q.y - p.y);
+      *o++ = fy(q.x - p.x, q.y - p.y);
+      *o++ = fx(w.x - v.x, w.y - v.y);
+      *o++ = fy(w.x - v.x, w.y - v.y);
+      *o++ = robots_[static_cast<std::size_t>(k)].carrying >= 0 ? 1.0f : 0.0f;
+    }
+    // nearest shelves, then nearest requested shelves
+    near_.clear();
+    for (int j = 0; j < shelves; ++j)
+      if (j != carried) near_.emplace_back(std::hypot(shelf_pos(j, 0) - p.x, shelf_pos(j, 1) - p.y), j);
+    std::sort(near_.begin(), near_.end());
+    for (int s = 0; s < counts_.shelves; ++s) {
+      if (s >= static_cast<int>(near_.size())) {
+        o = std::fill_n(o, 5, 0.0f);
+        continue;
+      }
+      const int j = near_[static_cast<std::size_t>(s)].second;
+      const double dx = shelf_pos(j, 0) - p.x, dy = shelf_pos(j, 1) - p.y;
+      *o++ = 1.0f;
+      *o++ = fx(dx, dy);
+      *o++ = fy(dx, dy);
+      *o++ = requested(j) ? 1.0f : 0.0f;
+      *o++ = carrier_[static_cast<std::size_t>(j)] >= 0 ? 1.0f : 0.0f;
+    }
+    int filled = 0;
+    for (const auto& [dist, j] : near_) {
+      if (filled == counts_.requested) break;
+      if (!requested(j)) continue;
+      const double dx = shelf_pos(j, 0) - p.x, dy = shelf_pos(j, 1) - p.y;
+      *o++ = 1.0f;
+      *o++ = fx(dx, dy);
+      *o++ = fy(dx, dy);
+      ++filled;
+    }
+    for (; filled < counts_.requested; ++filled) o = std::fill_n(o, 3, 0.0f);
+    for (const auto& [gx, gy] : grid_.goals()) {
+      const double dx = cell_x(gx) - p.x, dy = cell_y(gy) - p.y;
+      *o++ = fx(dx, dy);
+      *o++ = fy(dx, dy);
+    }
+  }
+}
+
 void MjRwareEnv::write_observations() {
   sync_grid(false);
   write_features();
 }
 
-void MjRwareEnv::step(const int* actions) {
+void MjRwareEnv::step_discrete(const int* actions) {
   if (done()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
   for (int i = 0; i < num_agents(); ++i)
     if (actions[i] < 0 || actions[i] > 4)
@@ -606,13 +718,10 @@ void MjRwareEnv::step(const int* actions) {
   finish_step();
 }
 
-void MjRwareEnv::step_continuous(const float* controls) {
+void MjRwareEnv::step_box(const float* controls) {
   if (done()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
-  for (int i = 0; i < 4 * num_agents(); ++i)
-    if (!(controls[i] >= -1.0f && controls[i] <= 1.0f))
-      throw Error(std::string(kFamily) + ": control " + std::to_string(i % 4) + " of agent " + std::to_string(i / 4) +
-                  " must be in [-1, 1], got " + std::to_string(controls[i]));
-  simulate(nullptr, controls);
+  clip_to_box(controls, clipped_.data());
+  simulate(nullptr, clipped_.data());
   finish_step();
 }
 

@@ -31,15 +31,22 @@
 //   environment's generator (handed in and taken back every step).
 // - Two-stage rewards for setting down are added here as rware does.
 //
-// Actions: discrete rware actions (NOOP, FORWARD, LEFT, RIGHT, TOGGLE_LOAD)
-// through the macro adapter (sim/adapter/robot_macro.h) over one control
-// period; or continuous controls (forward, strafe, turn, lift) in [-1, 1]
-// per robot through step_continuous, where raising the lowered lift under a
-// shelf picks it up and lowering it off the corridors sets it down.
+// Actions (`control=`):
+// - discrete (the default): rware's actions (NOOP, FORWARD, LEFT, RIGHT,
+//   TOGGLE_LOAD) through the macro adapter (sim/adapter/robot_macro.h) over
+//   one control period;
+// - continuous: a Box of the robot's four actuators' ctrlrange ([-1, 1]
+//   each: forward force, strafe force (times the 1500 N gear), yaw torque
+//   (times 300 N m), lift servo target), held for one control period; floats
+//   outside it are clipped. Raising the lowered lift under a shelf picks it
+//   up, lowering it off the corridors sets it down.
 //
-// Observation: the grid warehouse's observation of the discrete state; with
-// continuous_features, 8 more floats per agent: x, y (m), cos and sin of the
-// heading, vx, vy (m/s), yaw rate (rad/s), lift height (m).
+// Observation:
+// - discrete: the grid warehouse's observation of the discrete state; with
+//   continuous_features, 8 more floats per agent: x, y (m), cos and sin of
+//   the heading, vx, vy (m/s), yaw rate (rad/s), lift height (m).
+// - continuous: a layout in the robot's own frame (forward, left), with no
+//   grid in it; see continuous_obs_size() and models/warehouse_robot/README.md.
 #pragma once
 
 #include <cstdint>
@@ -53,6 +60,7 @@
 #include "sim/env.h"
 #include "sim/grid/rware.h"
 #include "sim/physics/mujoco_util.h"
+#include "sim/physics/params.h"
 
 namespace seac::sim {
 
@@ -60,9 +68,10 @@ struct MjRwareConfig {
   RwareConfig grid;                  // rware's parameters (msg_bits must be 0)
   double timestep = 0.0625;          // MuJoCo timestep, s (1/16: 8 steps per period)
   double control_period = 0.5;       // s per step (macro action or continuous control)
-  bool continuous_features = false;  // append pose / velocity features to observations
+  bool continuous_features = false;  // append pose / velocity features to observations (discrete)
+  physics::Control control = physics::Control::kDiscrete;  // control=discrete|continuous
 
-  // rware's keys plus "timestep", "control_period", "continuous_features".
+  // rware's keys plus "timestep", "control_period", "continuous_features", "control".
   static MjRwareConfig from_json(const nlohmann::json& params);
   nlohmann::json to_json() const;
   void validate() const;
@@ -76,15 +85,18 @@ class MjRwareEnv final : public Env {
   void seed(std::uint64_t seed) override;
   using Env::reset;
   void reset() override;
-  void step(const int* actions) override;
-  // Four controls per robot in [-1, 1]: forward, strafe, turn, lift.
-  void step_continuous(const float* controls) override;
   nlohmann::json state() const override;
   void set_state(const nlohmann::json& state) override;
   void write_observations() override;
 
   const MjRwareConfig& config() const { return config_; }
-  const ActionSpace& continuous_action_space() const { return continuous_space_; }
+  // Sizes of the continuous-mode observation: nearest robots, nearest
+  // shelves, nearest requested shelves, goals.
+  struct ObsCounts {
+    int robots = 0, shelves = 0, requested = 0, goals = 0;
+    int size() const { return 10 + 6 * robots + 5 * shelves + 3 * requested + 2 * goals; }
+  };
+  const ObsCounts& continuous_obs_counts() const { return counts_; }
   // The MuJoCo scene, for rendering (read only).
   const mjModel* model() const { return model_.get(); }
   const mjData* data() const { return data_.get(); }
@@ -108,6 +120,10 @@ class MjRwareEnv final : public Env {
   // The generated MJCF of a configuration.
   static std::string scene_xml(const MjRwareConfig& config, const RwareEnv& layout);
 
+ protected:
+  void step_discrete(const int* actions) override;
+  void step_box(const float* actions) override;
+
  private:
   struct Robot {
     int x = 0, y = 0, dir = 0;  // discrete cell and heading
@@ -129,6 +145,7 @@ class MjRwareEnv final : public Env {
   // After a control period: the discrete state, rware's step, rewards, end, features.
   void finish_step();
   void write_features();
+  void write_continuous_obs();
   void colour_requests();
   void robot_controls(int i, int k, double* u);
   double moving_mass(int i) const;
@@ -138,7 +155,9 @@ class MjRwareEnv final : public Env {
   RwareEnv grid_;
   physics::ModelPtr model_;
   physics::DataPtr data_;
-  ActionSpace continuous_space_;
+  ObsCounts counts_;
+  std::vector<std::pair<double, int>> near_;  // scratch of write_continuous_obs
+  std::vector<float> clipped_;                // scratch of step_box
   int substeps_ = 40;
   adapter::RobotLimits limits_;
   adapter::MacroGains gains_;

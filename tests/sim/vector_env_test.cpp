@@ -18,10 +18,12 @@ using seac::sim::VectorEnv;
 
 // A two-agent counter: observation [step, seed-derived value]; each agent is
 // rewarded its action; the episode ends by itself after `length` steps.
+// With `box`, actions are one float per agent in [-1, 2] (clipped).
 class CounterEnv final : public Env {
  public:
-  explicit CounterEnv(int length) : length_(length) {
-    init_buffers(2, BoxSpace{{0, 0}, {1000, 1e9f}}, ActionSpace{{3}, {}, {}});
+  explicit CounterEnv(int length, bool box = false) : length_(length) {
+    init_buffers(2, BoxSpace{{0, 0}, {1000, 1e9f}},
+                 box ? ActionSpace{{}, {-1.0f}, {2.0f}} : ActionSpace{{3}, {}, {}});
   }
   std::string family() const override { return "counter"; }
   void seed(std::uint64_t s) override { rng_.reseed(s); }
@@ -32,9 +34,17 @@ class CounterEnv final : public Env {
     set_done(false);
     write_observations();
   }
-  void step(const int* actions) override {
+  void step_discrete(const int* actions) override {
     ++step_;
     for (int i = 0; i < 2; ++i) rewards_mut()[i] = static_cast<float>(actions[i]);
+    set_done(step_ >= length_);
+    write_observations();
+  }
+  void step_box(const float* actions) override {
+    float clipped[2];
+    clip_to_box(actions, clipped);
+    ++step_;
+    for (int i = 0; i < 2; ++i) rewards_mut()[i] = clipped[i];
     set_done(step_ >= length_);
     write_observations();
   }
@@ -57,9 +67,9 @@ class CounterEnv final : public Env {
   float value_ = 0;
 };
 
-std::unique_ptr<VectorEnv> make(int n, int length, int limit) {
+std::unique_ptr<VectorEnv> make(int n, int length, int limit, bool box = false) {
   std::vector<std::unique_ptr<Env>> envs;
-  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<CounterEnv>(length));
+  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<CounterEnv>(length, box));
   return std::make_unique<VectorEnv>(std::move(envs), limit);
 }
 
@@ -74,6 +84,22 @@ TEST_CASE("copies are seeded seed + rank", "[vector_env]") {
     CHECK(v->obs()[i * 2 * 2 + 1] == single.obs(0)[1]);
   }
   CHECK(v->obs()[1] != v->obs()[2 * 2 + 1]);
+}
+
+TEST_CASE("float actions reach every copy in [env][agent] order, clipped to the Box", "[vector_env]") {
+  auto v = make(2, 10, 0, true);
+  v->reset(3);
+  const float actions[4] = {0.5f, -3.0f, 1.5f, 7.0f};
+  v->step(actions);
+  CHECK(v->rewards()[0] == 0.5f);
+  CHECK(v->rewards()[1] == -1.0f);
+  CHECK(v->rewards()[2] == 1.5f);
+  CHECK(v->rewards()[3] == 2.0f);
+  const int ints[4] = {0, 0, 0, 0};
+  CHECK_THROWS_WITH(v->step(ints), Catch::Matchers::Contains("takes float actions"));
+  auto d = make(1, 10, 0);
+  d->reset(3);
+  CHECK_THROWS_WITH(d->step(actions), Catch::Matchers::Contains("takes integer actions"));
 }
 
 TEST_CASE("an environment's own end is done, not truncated, and resets the copy", "[vector_env]") {

@@ -1,10 +1,13 @@
 #include "sim/physics/predator_prey.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
+
+#include "sim/adapter/particle_actions.h"
 
 using seac::sim::Error;
 using seac::sim::MjPredatorPreyConfig;
@@ -41,7 +44,6 @@ TEST_CASE("predator-prey: spaces and observation layout", "[physics][predator_pr
   REQUIRE(env.num_agents() == 3);
   REQUIRE(env.obs_size() == 16);
   REQUIRE(env.action_space().nvec == std::vector<int>{5});
-  REQUIRE(env.continuous_action_space().dims() == 2);
   REQUIRE(env.model() != nullptr);
   REQUIRE(env.radius(0) == Approx(0.075));
   REQUIRE(env.radius(3) == Approx(0.05));
@@ -183,8 +185,10 @@ TEST_CASE("predator-prey: bad input is a clear error", "[physics][predator_prey]
   MjPredatorPreyEnv env(MjPredatorPreyConfig{});
   int bad[3] = {0, 5, 0};
   CHECK_THROWS_WITH(env.step(bad), Contains("agent 1"));
-  float c[6] = {0, 0, 1.5f, 0, 0, 0};
-  CHECK_THROWS_WITH(env.step_continuous(c), Contains("[-1, 1]"));
+  float c[6] = {0, 0, 0.5f, 0, 0, 0};
+  CHECK_THROWS_WITH(env.step(c), Contains("takes integer actions") && Contains("control=continuous"));
+  CHECK_THROWS_WITH(MjPredatorPreyConfig::from_json(json{{"control", "analog"}}),
+                    Contains("control must be \"discrete\" or \"continuous\", got \"analog\""));
   json s = env.state();
   s["qpos"] = json::array({1, 2});
   CHECK_THROWS_WITH(env.set_state(s), Contains("qpos"));
@@ -193,15 +197,57 @@ TEST_CASE("predator-prey: bad input is a clear error", "[physics][predator_prey]
   CHECK_THROWS_WITH(env.set_state(t), Contains("bogus"));
 }
 
+MjPredatorPreyConfig continuous_config() {
+  MjPredatorPreyConfig c;
+  c.control = seac::sim::physics::Control::kContinuous;
+  return c;
+}
+
 TEST_CASE("predator-prey: continuous controls", "[physics][predator_prey]") {
-  MjPredatorPreyEnv env(MjPredatorPreyConfig{});
+  MjPredatorPreyEnv env(continuous_config());
+  REQUIRE(env.action_space().discrete() == false);
+  REQUIRE(env.action_space().low == std::vector<float>{-1.0f, -1.0f});
+  REQUIRE(env.action_space().high == std::vector<float>{1.0f, 1.0f});
+  REQUIRE(env.state()["params"]["control"] == "continuous");
   env.reset(8);
-  env.set_state(placed(env, {{-0.6, -0.6}, {0.6, 0.6}, {0.6, -0.6}, {0.0, 0.6}}, {{-0.6, 0.6}, {0.3, 0.0}}));
+  const json start = placed(env, {{-0.6, -0.6}, {0.6, 0.6}, {0.6, -0.6}, {0.0, 0.6}}, {{-0.6, 0.6}, {0.3, 0.0}});
+  env.set_state(start);
   float c[6] = {0.5f, -0.5f, 0, 0, 0, 0};
-  env.step_continuous(c);
+  env.step(c);
   CHECK(env.vel(0, 0) > 0.05);
   CHECK(env.vel(0, 1) < -0.05);
   CHECK(env.vel(0, 0) == Approx(-env.vel(0, 1)));
+  // MPE's discrete force, as a Box action, gives the discrete world's trajectory
+  MjPredatorPreyEnv discrete(MjPredatorPreyConfig{});
+  json ds = start;
+  ds["params"]["control"] = "discrete";
+  discrete.set_state(ds);
+  env.set_state(start);
+  int right[3] = {1, 0, 0};  // MPE action 1 of sim/adapter/particle_actions.h
+  float right_c[6] = {0, 0, 0, 0, 0, 0};
+  seac::sim::adapter::particle_controls(1, right_c);
+  discrete.step(right);
+  env.step(right_c);
+  CHECK(env.pos(0, 0) == discrete.pos(0, 0));
+  CHECK(env.pos(0, 1) == discrete.pos(0, 1));
+  // outside the Box is clipped: 5 acts as 1
+  env.set_state(start);
+  float big[6] = {5.0f, 0, 0, 0, 0, 0};
+  env.step(big);
+  MjPredatorPreyEnv one(continuous_config());
+  one.set_state(start);
+  float unit[6] = {1.0f, 0, 0, 0, 0, 0};
+  one.step(unit);
+  CHECK(env.pos(0, 0) == one.pos(0, 0));
+  // NaN or infinity names agent and component; nothing is stepped
+  env.set_state(start);
+  float nan[6] = {0, 0, 0, std::numeric_limits<float>::quiet_NaN(), 0, 0};
+  CHECK_THROWS_WITH(env.step(nan), Contains("control 1 of agent 1 is NaN"));
+  float inf[6] = {0, 0, 0, 0, -std::numeric_limits<float>::infinity(), 0};
+  CHECK_THROWS_WITH(env.step(inf), Contains("control 0 of agent 2 is -infinity"));
+  CHECK(env.steps() == 0);
+  int ints[3] = {0, 0, 0};
+  CHECK_THROWS_WITH(env.step(ints), Contains("takes float actions"));
 }
 
 TEST_CASE("predator-prey: a simulated minute of random actions without MuJoCo warnings",

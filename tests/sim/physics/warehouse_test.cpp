@@ -75,8 +75,22 @@ double heading_error_deg(const MjRwareEnv& env, int i) {
   return std::abs(std::remainder(p.yaw - seac::sim::adapter::dir_yaw(a.dir), 2 * kPi)) * 180 / kPi;
 }
 
-std::unique_ptr<MjRwareEnv> one_robot_at(int x, int y, const char* dir) {
-  auto env = std::make_unique<MjRwareEnv>(board(1));
+// The same world and physical state with control=continuous (the state's
+// params name the control mode, so it is changed to the twin's).
+std::unique_ptr<MjRwareEnv> continuous_twin(const MjRwareEnv& env) {
+  MjRwareConfig c = env.config();
+  c.control = seac::sim::physics::Control::kContinuous;
+  auto twin = std::make_unique<MjRwareEnv>(c);
+  json s = env.state();
+  s["params"]["control"] = "continuous";
+  twin->set_state(s);
+  return twin;
+}
+
+std::unique_ptr<MjRwareEnv> one_robot_at(int x, int y, const char* dir, bool continuous = false) {
+  MjRwareConfig c = board(1);
+  if (continuous) c.control = seac::sim::physics::Control::kContinuous;
+  auto env = std::make_unique<MjRwareEnv>(c);
   env->reset(1);
   json s = env->state();
   place(*env, s, 0, x, y, dir);
@@ -94,7 +108,7 @@ TEST_CASE("mj-rware: scene generated from the grid layout", "[physics][warehouse
   REQUIRE(mj_name2id(env.model(), mjOBJ_SITE, "goal0") >= 0);
   REQUIRE(mj_name2id(env.model(), mjOBJ_BODY, "robot1") >= 0);
   REQUIRE(env.action_space().nvec == std::vector<int>{5});
-  REQUIRE(env.continuous_action_space().dims() == 4);
+  REQUIRE(continuous_twin(env)->action_space().dims() == 4);
   RwareEnv grid(board(2).grid);
   REQUIRE(env.obs_size() == grid.obs_size());
   // the standard sizes come from rware's parameters
@@ -219,10 +233,11 @@ TEST_CASE("mj-rware: robots collide without interpenetrating", "[physics][wareho
   place(env, s, 1, 2, 3, "left");
   env.set_state(s);
   const double contact = 2 * env.model()->geom_size[3 * mj_name2id(env.model(), mjOBJ_GEOM, "robot0")];
-  auto distance = [&] {
-    const auto a = env.robot_pose(0), b = env.robot_pose(1);
+  auto distance_in = [](const MjRwareEnv& e) {
+    const auto a = e.robot_pose(0), b = e.robot_pose(1);
     return std::hypot(a.x - b.x, a.y - b.y);
   };
+  auto distance = [&] { return distance_in(env); };
   // Both head for (1, 3): they meet, give up and stay in their cells.
   for (int t = 0; t < 3; ++t) {
     int act[2] = {FWD, FWD};
@@ -233,28 +248,108 @@ TEST_CASE("mj-rware: robots collide without interpenetrating", "[physics][wareho
   CHECK(env.grid().agents()[1].x == 2);
   // Run into each other on continuous controls (impact at ~3 m/s), then push
   // with full force (3000 N together) for two control periods.
+  auto cont = continuous_twin(env);
   for (int t = 0; t < 4; ++t) {
     const float f = t < 2 ? 0.1f : 1.0f;
     float c[8] = {f, 0, 0, -1, f, 0, 0, -1};
-    env.step_continuous(c);
-    INFO("continuous step " << t << ": distance " << distance());
-    if (t == 1) CHECK(distance() > contact - 0.1);  // the impact
-    if (t >= 2) CHECK(distance() > contact - 0.02);  // the sustained push
+    cont->step(c);
+    INFO("continuous step " << t << ": distance " << distance_in(*cont));
+    if (t == 1) CHECK(distance_in(*cont) > contact - 0.1);  // the impact
+    if (t >= 2) CHECK(distance_in(*cont) > contact - 0.02);  // the sustained push
   }
-  CHECK(warning_count(env.data()) == 0);
+  CHECK(warning_count(cont->data()) == 0);
 }
 
 TEST_CASE("mj-rware: continuous controls drive, turn and lift", "[physics][warehouse]") {
-  auto owned = one_robot_at(1, 0, "down");
+  auto owned = one_robot_at(1, 0, "down", true);
   MjRwareEnv& env = *owned;
   const auto p0 = env.robot_pose(0);
   float fwd[4] = {0.3f, 0, 0, -1};
-  env.step_continuous(fwd);
+  env.step(fwd);
   CHECK(env.robot_pose(0).y < p0.y - 0.1);  // facing down: forward is -y
   float turn[4] = {0, 0, 0.5f, -1};
-  env.step_continuous(turn);
+  env.step(turn);
   CHECK(env.robot_velocity(0).yaw != 0.0);
-  CHECK_THROWS_WITH(env.step_continuous(std::vector<float>{0, 0, 2, 0}.data()), Contains("[-1, 1]"));
+}
+
+TEST_CASE("mj-rware: continuous mode: Box of the actuators, robot-frame observation", "[physics][warehouse]") {
+  auto owned = one_robot_at(1, 0, "down", true);  // world (1, 4), heading -y
+  MjRwareEnv& env = *owned;
+  const auto& as = env.action_space();
+  REQUIRE_FALSE(as.discrete());
+  REQUIRE(as.low == std::vector<float>(4, -1.0f));
+  REQUIRE(as.high == std::vector<float>(4, 1.0f));
+  const auto& n = env.continuous_obs_counts();
+  CHECK(n.robots == 0);
+  CHECK(n.shelves == 4);
+  CHECK(n.requested == 1);
+  CHECK(n.goals == 1);
+  REQUIRE(env.obs_size() == 10 + 4 * 5 + 3 + 2);
+  const float* o = env.obs(0);
+  CHECK(o[0] == Approx(1.0).margin(1e-6));   // x
+  CHECK(o[1] == Approx(4.0).margin(1e-6));   // y
+  CHECK(o[2] == Approx(0.0).margin(1e-6));   // cos(-pi/2)
+  CHECK(o[3] == Approx(-1.0).margin(1e-6));  // sin(-pi/2)
+  for (int k = 4; k < 10; ++k) CHECK(o[k] == Approx(0.0).margin(0.02));  // at rest, lift down, empty
+  // nearest shelf: shelf 1 in cell (1, 1), 1 m straight ahead
+  const float* s0 = o + 10;
+  CHECK(s0[0] == 1.0f);
+  CHECK(s0[1] == Approx(1.0).margin(1e-3));
+  CHECK(s0[2] == Approx(0.0).margin(1e-3));
+  CHECK(s0[4] == 0.0f);  // not carried
+  // the goal (2, 4) is world (2, 0): 4 m ahead, 1 m to the left
+  const float* g = o + 10 + 20 + 3;
+  CHECK(g[0] == Approx(4.0).margin(1e-3));
+  CHECK(g[1] == Approx(1.0).margin(1e-3));
+  // the requested slot is the nearest shelf flagged requested
+  const float* q = o + 30;
+  REQUIRE(q[0] == 1.0f);
+  bool found = false;
+  for (int k = 0; k < 4; ++k) {
+    const float* sk = o + 10 + 5 * k;
+    if (sk[3] == 1.0f) {
+      CHECK(sk[1] == q[1]);
+      CHECK(sk[2] == q[2]);
+      found = true;
+      break;
+    }
+  }
+  CHECK(found);
+  // drive forward: the forward speed is positive, the lateral one ~0
+  float fwd[4] = {0.3f, 0, 0, -1};
+  env.step(fwd);
+  CHECK(env.obs(0)[4] > 0.1f);
+  CHECK(std::abs(env.obs(0)[5]) < 0.02f);
+  // the state names the control mode and round-trips
+  const json st = env.state();
+  CHECK(st["params"]["control"] == "continuous");
+  env.set_state(st);
+  CHECK(env.state() == st);
+  // bad controls: NaN names agent and component, ints are the wrong kind
+  float nan[4] = {0, 0, std::nanf(""), 0};
+  CHECK_THROWS_WITH(env.step(nan), Contains("control 2 of agent 0 is NaN"));
+  int ints[1] = {1};
+  CHECK_THROWS_WITH(env.step(ints), Contains("takes float actions"));
+}
+
+TEST_CASE("mj-rware: continuous observation lists nearby robots in the robot's frame", "[physics][warehouse]") {
+  MjRwareConfig c = board(3);
+  c.control = seac::sim::physics::Control::kContinuous;
+  MjRwareEnv env(c);
+  env.reset(5);
+  json s = env.state();
+  place(env, s, 0, 0, 3, "right");  // world (0, 1), heading +x
+  place(env, s, 1, 2, 3, "up");     // world (2, 1): 2 m ahead
+  place(env, s, 2, 0, 0, "left");   // world (0, 4): 3 m to the left
+  env.set_state(s);
+  REQUIRE(env.continuous_obs_counts().robots == 2);
+  const float* r = env.obs(0) + 10;
+  CHECK(r[0] == 1.0f);
+  CHECK(r[1] == Approx(2.0).margin(1e-3));
+  CHECK(r[2] == Approx(0.0).margin(1e-3));
+  CHECK(r[6] == 1.0f);
+  CHECK(r[7] == Approx(0.0).margin(1e-3));
+  CHECK(r[8] == Approx(3.0).margin(1e-3));
 }
 
 TEST_CASE("mj-rware: the discrete trajectory equals the grid warehouse's when no two robots contend",
@@ -447,20 +542,20 @@ TEST_CASE("mj-rware: a simulated minute of random actions: no warning, nothing l
 
 TEST_CASE("mj-rware: continuous lift: grips under a shelf, refuses to set down on a corridor",
           "[physics][warehouse]") {
-  auto owned = one_robot_at(1, 1, "down");
+  auto owned = one_robot_at(1, 1, "down", true);
   MjRwareEnv& env = *owned;
   float raise[4] = {0, 0, 0, 1};
-  env.step_continuous(raise);
+  env.step(raise);
   REQUIRE(env.carrying(0) == 0);
   CHECK(env.lift_height(0) > 0.08);
   // drive up into the corridor (1, 0): the robot faces down, so backwards
   float back[4] = {-0.2f, 0, 0, 1};
-  for (int t = 0; t < 8 && env.grid().agents()[0].y != 0; ++t) env.step_continuous(back);
+  for (int t = 0; t < 8 && env.grid().agents()[0].y != 0; ++t) env.step(back);
   float hold[4] = {0, 0, 0, 1};
-  for (int t = 0; t < 3; ++t) env.step_continuous(hold);
+  for (int t = 0; t < 3; ++t) env.step(hold);
   REQUIRE(env.grid().agents()[0].y == 0);
   float lower[4] = {0, 0, 0, -1};
-  env.step_continuous(lower);
+  env.step(lower);
   CHECK(env.carrying(0) == 0);  // corridor: the lift stays up
   CHECK(env.lift_height(0) > 0.08);
 }
@@ -514,10 +609,11 @@ TEST_CASE("mj-rware: a carried shelf collides with other robots", "[physics][war
   const int carrier = mj_name2id(m, mjOBJ_GEOM, "robot0");
   const int other = mj_name2id(m, mjOBJ_GEOM, "robot1");
   bool shelf_hit = false, chassis_hit = false, carrier_shelf = false;
+  auto cont = continuous_twin(env);
   for (int t = 0; t < 6 && !shelf_hit; ++t) {
     float c[8] = {0, 0, 0, 1, 0.05f, 0, 0, -1};
-    env.step_continuous(c);
-    const mjData* d = env.data();
+    cont->step(c);
+    const mjData* d = cont->data();
     for (int k = 0; k < d->ncon; ++k) {
       const int g1 = d->contact[k].geom1, g2 = d->contact[k].geom2;
       auto is = [&](int a, int b) { return (g1 == a && g2 == b) || (g1 == b && g2 == a); };
@@ -529,7 +625,7 @@ TEST_CASE("mj-rware: a carried shelf collides with other robots", "[physics][war
   CHECK(shelf_hit);
   CHECK_FALSE(chassis_hit);
   CHECK_FALSE(carrier_shelf);
-  const auto a = env.robot_pose(0), b = env.robot_pose(1);
+  const auto a = cont->robot_pose(0), b = cont->robot_pose(1);
   const double shelf_r = m->geom_size[3 * shelf], robot_r = m->geom_size[3 * other];
   CHECK(std::hypot(a.x - b.x, a.y - b.y) > shelf_r + robot_r - 0.05);
 }

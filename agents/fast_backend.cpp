@@ -6,15 +6,31 @@
 // sgemm calls on matrices of at most (agents * batch) x 71.
 //
 // Per network the rows are the blocks of samples it learns from: SEAC and
-// SNAC every agent's block (B rows each), IAC only its own. Gradients of the
-// loss with respect to the outputs (per row):
+// SNAC every agent's block (B rows each), IAC only its own. The importance
+// weight w of another agent's sample is detached and, when is_clip > 0,
+// replaced by min(w, is_clip) in every term below (stats see it unclipped).
+// Gradients of the loss with respect to the outputs (per row):
+//
+// Categorical head (logits z, p = softmax(z), H = -sum p log p):
 //   own block (policy loss -adv*logp/B, value loss adv^2/B, entropy H/B):
 //     dlogits_j = adv/B * (p_j - [j == a]) + ec/B * p_j * (log p_j + H)
 //     dvalue    = -2 * vc * adv / B
-//   other agent k's block, weight w = pi_i(a|o) / (pi_k(a|o) + 1e-7), detached:
+//   other agent k's block, weight w = pi_i(a|o) / (pi_k(a|o) + 1e-7):
 //     dlogits_j = lambda * w * adv/B * (p_j - [j == a])
 //     dvalue    = -2 * lambda * vc * w * adv / B
-// then back through the linear layers and ReLUs.
+//
+// Diagonal-Gaussian head (means mu, state-independent log_std, sigma =
+// exp(log_std), u_j = (a_j - mu_j) / sigma_j,
+// log pi = sum_j (-u_j^2/2 - log_std_j - log(2 pi)/2),
+// H = sum_j (1/2 + log(2 pi)/2 + log_std_j), the same for every row),
+// with c = adv/B on the own block and c = lambda * w * adv/B on agent k's,
+// w = exp(log pi_i(a|o) - log pi_k(a|o)):
+//     dmu_j        = c * (mu_j - a_j) / sigma_j^2
+//     dlog_std_j  += c * (1 - u_j^2)            (summed over the rows)
+//     dvalue       = -2 * vc * adv / B  (own),  -2 * lambda * vc * w * adv / B (other)
+//   plus the entropy bonus, -ec * mean(H) per own block: dlog_std_j -= ec
+//   (SNAC: once per agent).
+// then back through the linear layers and ReLUs (log_std has no layers).
 #include <cblas.h>
 
 #include <algorithm>
@@ -135,19 +151,30 @@ class FastBackend final : public NetBackend {
     dv_.resize(rows_);
     d2_.resize(rows_ * H);
     d1_.resize(rows_ * H);
+    totals_.resize(num_nets);
+    norms_.resize(num_nets);
+    logp_row_.resize(A);
+    p_row_.resize(A);
+    inv_std_.resize(A);
+    dls_.resize(A);
   }
 
   int num_nets() const override { return nets_; }
   const ParamLayout& layout() const override { return layout_; }
 
-  void forward(int net, const float* obs, int n, float* logits, float* values) override {
+  void forward(int net, const float* obs, int n, float* head, float* values) override {
     for (int r0 = 0; r0 < n; r0 += rows_) {
       const int m = std::min(rows_, n - r0);
       run_forward(net, obs + static_cast<long>(r0) * layout_.shape.obs, m, true);
-      std::memcpy(logits + static_cast<long>(r0) * layout_.shape.actions, z_.data(),
+      std::memcpy(head + static_cast<long>(r0) * layout_.shape.actions, z_.data(),
                   sizeof(float) * m * layout_.shape.actions);
       std::memcpy(values + r0, v_.data(), sizeof(float) * m);
     }
+  }
+
+  void log_std(int net, float* out) const override {
+    if (layout_.ls < 0) throw std::logic_error("fast backend: log_std of a Categorical policy");
+    std::memcpy(out, net_params(net) + layout_.ls, sizeof(float) * layout_.shape.actions);
   }
 
   void values(int net, const float* obs, int n, float* values) override {
@@ -159,9 +186,9 @@ class FastBackend final : public NetBackend {
   }
 
   void update(const UpdateBatch& b, UpdateStats& st) override {
-    std::vector<double> totals(static_cast<std::size_t>(nets_));
-    compute(b, st, totals.data());
-    std::vector<float> norms(static_cast<std::size_t>(nets_));
+    double* totals = totals_.data();
+    float* norms = norms_.data();
+    compute(b, st, totals);
     for (int n = 0; n < nets_; ++n) {
       if (!std::isfinite(totals[n]))
         throw std::runtime_error("learner update: non-finite loss (" + std::to_string(totals[n]) +
@@ -185,8 +212,8 @@ class FastBackend final : public NetBackend {
   }
 
   void loss_and_grad(const UpdateBatch& b, UpdateStats& st, float* grads, float* losses) override {
-    std::vector<double> totals(static_cast<std::size_t>(nets_));
-    compute(b, st, totals.data());
+    double* totals = totals_.data();
+    compute(b, st, totals);
     std::memcpy(grads, grads_.data(), sizeof(float) * grads_.size());
     for (int n = 0; n < nets_; ++n) losses[n] = static_cast<float>(totals[n]);
   }
@@ -197,18 +224,41 @@ class FastBackend final : public NetBackend {
   void compute(const UpdateBatch& b, UpdateStats& st, double* totals) {
     const int N = b.num_agents, B = b.batch, D = layout_.shape.obs, A = layout_.shape.actions;
     const bool iac = b.algo == Algo::kIac, snac = b.algo == Algo::kSnac;
+    const bool gaussian = layout_.shape.gaussian;
     const int M = iac ? B : N * B;
     if (M > rows_) throw std::logic_error("fast backend: batch larger than its buffers");
     const float vc = b.value_coef, ec = b.entropy_coef, lam = b.seac_coef;
     const float inv_b = 1.f / static_cast<float>(B);
+    const bool clip_w = b.is_clip > 0.f;
     double w_sum = 0, w_min = 0, w_max = 0;
-    long w_count = 0;
-    std::vector<float> logp_row(static_cast<std::size_t>(A)), p_row(static_cast<std::size_t>(A));
+    long w_count = 0, w_above_10 = 0;
+    // Importance weight statistics (before clipping) and the weight the
+    // terms use.
+    auto weight = [&](float w) {
+      if (w_count == 0 || w < w_min) w_min = w;
+      if (w_count == 0 || w > w_max) w_max = w;
+      w_sum += w;
+      ++w_count;
+      if (w > 10.f) ++w_above_10;
+      return clip_w && w > b.is_clip ? b.is_clip : w;
+    };
+    float* logp_row = logp_row_.data();
+    float* p_row = p_row_.data();
 
     for (int n = 0; n < nets_; ++n) {
       const int first_block = iac ? n : 0;
       const float* x = b.obs + static_cast<long>(first_block) * B * D;
       run_forward(n, x, M, true);
+
+      // Gaussian: the network's log_std, 1/sigma and the (row-independent) entropy.
+      const float* ls = gaussian ? net_params(n) + layout_.ls : nullptr;
+      float h_gauss = 0.f;
+      if (gaussian)
+        for (int j = 0; j < A; ++j) {
+          inv_std_[j] = std::exp(-ls[j]);
+          h_gauss += 0.5f + kHalfLog2Pi + ls[j];
+          dls_[j] = 0.0;
+        }
 
       // Losses and their gradients with respect to logits and values.
       double total = 0;
@@ -221,49 +271,78 @@ class FastBackend final : public NetBackend {
         const int k = first_block + bi;
         const bool own = snac || k == n;
         const float* ret = b.returns_for(n, k);
-        const int* act = b.actions + static_cast<long>(k) * B;
         const float* old_lp = b.old_logp + static_cast<long>(k) * B;
         double pol = 0, val = 0, ent = 0;
-        for (int s = 0; s < B; ++s) {
-          const long r = static_cast<long>(bi) * B + s;
-          const float* z = z_.data() + r * A;
-          float* dz = dz_.data() + r * A;
-          float mx = z[0];
-          for (int j = 1; j < A; ++j) mx = std::max(mx, z[j]);
-          float sum = 0.f;
-          for (int j = 0; j < A; ++j) sum += std::exp(z[j] - mx);
-          const float lse = mx + std::log(sum);
-          float h = 0.f;
-          for (int j = 0; j < A; ++j) {
-            logp_row[j] = z[j] - lse;
-            p_row[j] = std::exp(logp_row[j]);
-            h -= p_row[j] * logp_row[j];
-          }
-          const int a = act[s];
-          const float lp = logp_row[a];
-          const float adv = ret[s] - v_[r];
-          float coef;  // multiplies (p - onehot)
-          if (own) {
-            pol += -adv * lp;
-            val += adv * adv;
-            ent += h;
-            coef = adv * inv_b;
-            dv_[r] = -2.f * vc * adv * inv_b;
-            for (int j = 0; j < A; ++j) {
-              const float p = p_row[j];
-              dz[j] = coef * (p - (j == a ? 1.f : 0.f)) + ec * inv_b * p * (logp_row[j] + h);
+        if (gaussian) {
+          const float* act = b.cont_actions + static_cast<long>(k) * B * A;
+          for (int s = 0; s < B; ++s) {
+            const long r = static_cast<long>(bi) * B + s;
+            const float* mu = z_.data() + r * A;
+            const float* a = act + static_cast<long>(s) * A;
+            float* dz = dz_.data() + r * A;
+            const float lp = gaussian_log_prob(A, a, mu, ls, inv_std_.data());
+            const float adv = ret[s] - v_[r];
+            float coef;  // c of the comment block above
+            if (own) {
+              pol += -adv * lp;
+              val += adv * adv;
+              ent += h_gauss;
+              coef = adv * inv_b;
+              dv_[r] = -2.f * vc * adv * inv_b;
+            } else {
+              const float w = weight(std::exp(lp - old_lp[s]));
+              pol += -w * lp * adv;
+              val += w * adv * adv;
+              coef = lam * w * adv * inv_b;
+              dv_[r] = -2.f * lam * vc * w * adv * inv_b;
             }
-          } else {
-            const float w = p_row[a] / (std::exp(old_lp[s]) + 1e-7f);
-            pol += -w * lp * adv;
-            val += w * adv * adv;
-            if (w_count == 0 || w < w_min) w_min = w;
-            if (w_count == 0 || w > w_max) w_max = w;
-            w_sum += w;
-            ++w_count;
-            coef = lam * w * adv * inv_b;
-            dv_[r] = -2.f * lam * vc * w * adv * inv_b;
-            for (int j = 0; j < A; ++j) dz[j] = coef * (p_row[j] - (j == a ? 1.f : 0.f));
+            for (int j = 0; j < A; ++j) {
+              const float u = (a[j] - mu[j]) * inv_std_[j];
+              dz[j] = -coef * u * inv_std_[j];
+              dls_[j] += coef * (1.f - u * u);
+            }
+          }
+          if (own)
+            for (int j = 0; j < A; ++j) dls_[j] -= ec;
+        } else {
+          const int* act = b.actions + static_cast<long>(k) * B;
+          for (int s = 0; s < B; ++s) {
+            const long r = static_cast<long>(bi) * B + s;
+            const float* z = z_.data() + r * A;
+            float* dz = dz_.data() + r * A;
+            float mx = z[0];
+            for (int j = 1; j < A; ++j) mx = std::max(mx, z[j]);
+            float sum = 0.f;
+            for (int j = 0; j < A; ++j) sum += std::exp(z[j] - mx);
+            const float lse = mx + std::log(sum);
+            float h = 0.f;
+            for (int j = 0; j < A; ++j) {
+              logp_row[j] = z[j] - lse;
+              p_row[j] = std::exp(logp_row[j]);
+              h -= p_row[j] * logp_row[j];
+            }
+            const int a = act[s];
+            const float lp = logp_row[a];
+            const float adv = ret[s] - v_[r];
+            float coef;  // multiplies (p - onehot)
+            if (own) {
+              pol += -adv * lp;
+              val += adv * adv;
+              ent += h;
+              coef = adv * inv_b;
+              dv_[r] = -2.f * vc * adv * inv_b;
+              for (int j = 0; j < A; ++j) {
+                const float p = p_row[j];
+                dz[j] = coef * (p - (j == a ? 1.f : 0.f)) + ec * inv_b * p * (logp_row[j] + h);
+              }
+            } else {
+              const float w = weight(p_row[a] / (std::exp(old_lp[s]) + 1e-7f));
+              pol += -w * lp * adv;
+              val += w * adv * adv;
+              coef = lam * w * adv * inv_b;
+              dv_[r] = -2.f * lam * vc * w * adv * inv_b;
+              for (int j = 0; j < A; ++j) dz[j] = coef * (p_row[j] - (j == a ? 1.f : 0.f));
+            }
           }
         }
         pol /= B;
@@ -286,10 +365,16 @@ class FastBackend final : public NetBackend {
       }
       totals[n] = total;
       backward(n, x, M);
+      if (gaussian) {
+        float* g = grads_.data() + static_cast<long>(n) * layout_.count + layout_.ls;
+        for (int j = 0; j < A; ++j) g[j] = static_cast<float>(dls_[j]);
+      }
     }
     st.importance_weight_mean = w_count ? static_cast<float>(w_sum / w_count) : 0.f;
     st.importance_weight_min = static_cast<float>(w_min);
     st.importance_weight_max = static_cast<float>(w_max);
+    st.importance_weight_frac_above_10 =
+        w_count ? static_cast<float>(static_cast<double>(w_above_10) / static_cast<double>(w_count)) : 0.f;
   }
 
 
@@ -407,6 +492,13 @@ class FastBackend final : public NetBackend {
   std::vector<float> params_, grads_, exp_avg_, exp_avg_sq_;
   std::vector<std::int64_t> steps_;
   std::vector<float> a1_, a2_, c1_, c2_, z_, v_, dz_, dv_, d2_, d1_;
+  // Per-call scratch, sized once: losses and norms per net, one row's
+  // Categorical log-probabilities / probabilities, the Gaussian's 1/sigma and
+  // log_std gradient.
+  std::vector<double> totals_;
+  std::vector<float> norms_;
+  std::vector<float> logp_row_, p_row_, inv_std_;
+  std::vector<double> dls_;
 };
 
 }  // namespace

@@ -129,6 +129,7 @@ const Field kFields[] = {
     {"seac_coef", Kind::kDouble, &Hyperparams::seac_coef},
     {"seac_own_critic_targets", Kind::kBool, nullptr, nullptr,
      &Hyperparams::seac_own_critic_targets},
+    {"is_clip", Kind::kDouble, &Hyperparams::is_clip},
     {"num_processes", Kind::kInt, nullptr, &Hyperparams::num_processes},
     {"num_steps", Kind::kInt, nullptr, &Hyperparams::num_steps},
     {"hidden", Kind::kInt, nullptr, &Hyperparams::hidden},
@@ -230,6 +231,7 @@ void Hyperparams::validate() const {
   check(value_loss_coef >= 0, "value_loss_coef", value_loss_coef, ">= 0");
   check(max_grad_norm > 0, "max_grad_norm", max_grad_norm, "> 0");
   check(seac_coef >= 0, "seac_coef", seac_coef, ">= 0");
+  check(is_clip >= 0, "is_clip", is_clip, ">= 0 (0 = off)");
   // Upper bounds keep a bad config or checkpoint from building millions of
   // environments or an absurd rollout buffer (upstream uses 4 and 5).
   check(num_processes >= 1 && num_processes <= kMaxProcesses, "num_processes", num_processes, "in [1, 1024]");

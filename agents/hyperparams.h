@@ -34,6 +34,11 @@ struct Hyperparams {
   bool use_proper_time_limits = true;  // bootstrap truncated episodes from the value
   double seac_coef = 1.0;        // lambda: weight of the other agents' experience (seac only; iac is 0)
   bool seac_own_critic_targets = false;  // paper variant: y_k^i bootstraps from V_i
+  // SEAC importance-weight clip: when > 0, every weight w of another agent's
+  // sample is replaced by min(w, is_clip) in both the policy and the value
+  // term (0 = off, the paper's and upstream's choice). Mostly for continuous
+  // actions, whose density ratios are unbounded. Must be >= 0.
+  double is_clip = 0.0;
   int num_processes = 4;         // parallel environments
   int num_steps = 5;             // n-step rollout length
   int hidden = 64;               // width of both hidden layers

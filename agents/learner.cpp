@@ -38,6 +38,25 @@
 // step. Networks are independent given the rollout, so updating them in one
 // pass equals upstream's agent-by-agent loop.
 //
+// Continuous actions (LearnerShape::action_dim > 0): pi_i is a diagonal
+// Gaussian whose mean is the actor head's output and whose log standard
+// deviation is a learned, state-independent vector per network (initialised
+// to 0; a2c-ppo-acktr's DiagGaussian). Acting draws a = mu + sigma * eps,
+// eps standard normal from the learner's generator, and never clips (the
+// environment clips to its Box); log pi is the log-density of that unclipped
+// sample, sum_d [-((a-mu)/sigma)^2 / 2 - log sigma - log(2 pi) / 2], and
+// H = sum_d [1/2 + log(2 pi) / 2 + log sigma]. The losses are the formulas
+// above with that log pi and H, except the importance weight: densities are
+// not probabilities, so it is the log-ratio form
+//   w_k = detach(exp(log pi_i(a_k|o_k) - log pi_k(a_k|o_k)))
+// without the 1e-7 guard. Greedy evaluation takes the mean.
+//
+// is_clip > 0 (both action kinds, SEAC only): every w_k is replaced by
+// min(w_k, is_clip) in seac_policy and seac_value. The weight statistics
+// (mean, min, max, fraction above 10) are over all pairs (i, k != i) and
+// samples of the unclipped weights; seac_policy_loss / seac_value_loss are
+// the terms with the clipped weights, as optimised.
+//
 // Stats are the unscaled terms above (UpdateStats per agent; SNAC's grad_norm
 // is the shared network's for every agent).
 #include "agents/learner.h"
@@ -65,7 +84,16 @@ namespace seac::agents {
 namespace {
 
 constexpr char kMagic[8] = {'S', 'E', 'A', 'C', 'L', 'R', 'N', '1'};
-constexpr std::uint32_t kVersion = 1;
+// Version 2 added the policy kind (0 Categorical, 1 diagonal Gaussian) and
+// its head size after the algorithm, and the float actions of a continuous
+// rollout after the integer ones. Version 1 files are Categorical.
+constexpr std::uint32_t kVersion = 2;
+constexpr std::uint8_t kKindDiscrete = 0, kKindGaussian = 1;
+
+// "5 actions" / "2-dimensional Box" for errors.
+std::string describe_policy(bool continuous, int head) {
+  return continuous ? std::to_string(head) + "-dimensional Box" : std::to_string(head) + " actions";
+}
 constexpr std::uint64_t kEvalStream = 0x5eac5eac5eac5eacULL;
 
 std::uint64_t fnv1a(const char* data, std::size_t n) {
@@ -152,10 +180,11 @@ class LearnerImpl final : public Learner {
     E_ = shape.num_envs;
     T_ = hp.num_steps;
     D_ = shape.obs_size;
-    A_ = shape.num_actions;
+    cont_ = shape.continuous();
+    A_ = shape.head();
     B_ = T_ * E_;
     nets_ = hp.algo == Algo::kSnac ? 1 : N_;
-    const NetShape ns{D_, hp.hidden, A_};
+    const NetShape ns{D_, hp.hidden, A_, cont_};
     AdamConfig adam;
     adam.lr = hp.lr;
     adam.eps = hp.adam_eps;
@@ -170,7 +199,9 @@ class LearnerImpl final : public Learner {
 
     obs_.assign(static_cast<std::size_t>(N_) * B_ * D_, 0.f);
     next_obs_.assign(static_cast<std::size_t>(N_) * E_ * D_, 0.f);
-    actions_.assign(static_cast<std::size_t>(N_) * B_, 0);
+    // Categorical: [agent][B] integers; Gaussian: [agent][B][action_dim] floats.
+    actions_.assign(cont_ ? 0 : static_cast<std::size_t>(N_) * B_, 0);
+    cont_actions_.assign(cont_ ? static_cast<std::size_t>(N_) * B_ * A_ : 0, 0.f);
     logp_.assign(static_cast<std::size_t>(N_) * B_, 0.f);
     value_preds_.assign(static_cast<std::size_t>(N_) * (T_ + 1) * E_, 0.f);
     rewards_.assign(static_cast<std::size_t>(N_) * B_, 0.f);
@@ -181,8 +212,14 @@ class LearnerImpl final : public Learner {
       own_returns_.assign(static_cast<std::size_t>(nets_) * N_ * B_, 0.f);
     tmp_values_.assign(static_cast<std::size_t>(T_ + 1) * E_, 0.f);
     tmp_returns_.assign(static_cast<std::size_t>(T_ + 1) * E_, 0.f);
-    logits_.assign(static_cast<std::size_t>(E_) * A_, 0.f);
+    head_.assign(static_cast<std::size_t>(E_) * A_, 0.f);
     values_.assign(static_cast<std::size_t>(E_), 0.f);
+    if (cont_) {
+      ls_.assign(static_cast<std::size_t>(A_), 0.f);
+      std_.assign(static_cast<std::size_t>(A_), 0.f);
+      inv_std_.assign(static_cast<std::size_t>(A_), 0.f);
+      eps_.assign(static_cast<std::size_t>(E_) * A_, 0.0);
+    }
   }
 
   const LearnerShape& shape() const override { return shape_; }
@@ -200,20 +237,35 @@ class LearnerImpl final : public Learner {
   }
 
   void act(int* actions) override {
-    if (!started_) throw std::runtime_error("learner act(): start() was not called");
-    if (step_ >= T_)
-      throw std::runtime_error("learner act(): rollout full (" + std::to_string(T_) +
-                               " steps), call update()");
+    check_can_act(false);
     for (int a = 0; a < N_; ++a) {
-      backend_->forward(net_of(a), obs_at(a, step_, 0), E_, logits_.data(), values_.data());
+      backend_->forward(net_of(a), obs_at(a, step_, 0), E_, head_.data(), values_.data());
       for (int e = 0; e < E_; ++e) {
         float logp = 0.f;
-        const int action = sample(logits_.data() + static_cast<long>(e) * A_, rng_, &logp);
+        const int action = sample(head_.data() + static_cast<long>(e) * A_, rng_, &logp);
         const long idx = static_cast<long>(a) * B_ + static_cast<long>(step_) * E_ + e;
         actions_[idx] = action;
         logp_[idx] = logp;
         value_preds_[(static_cast<long>(a) * (T_ + 1) + step_) * E_ + e] = values_[e];
         actions[static_cast<long>(e) * N_ + a] = action;
+      }
+    }
+    acted_ = true;
+  }
+
+  void act(float* actions) override {
+    check_can_act(true);
+    for (int a = 0; a < N_; ++a) {
+      backend_->forward(net_of(a), obs_at(a, step_, 0), E_, head_.data(), values_.data());
+      load_log_std(net_of(a));
+      rng_.normals(eps_.data(), E_ * A_);
+      for (int e = 0; e < E_; ++e) {
+        const long idx = static_cast<long>(a) * B_ + static_cast<long>(step_) * E_ + e;
+        float* stored = cont_actions_.data() + idx * A_;
+        logp_[idx] = sample_gaussian(head_.data() + static_cast<long>(e) * A_,
+                                     eps_.data() + static_cast<long>(e) * A_, stored);
+        value_preds_[(static_cast<long>(a) * (T_ + 1) + step_) * E_ + e] = values_[e];
+        std::memcpy(actions + (static_cast<long>(e) * N_ + a) * A_, stored, sizeof(float) * A_);
       }
     }
     acted_ = true;
@@ -275,13 +327,15 @@ class LearnerImpl final : public Learner {
     b.num_agents = N_;
     b.batch = B_;
     b.obs = obs_.data();
-    b.actions = actions_.data();
+    b.actions = cont_ ? nullptr : actions_.data();
+    b.cont_actions = cont_ ? cont_actions_.data() : nullptr;
     b.old_logp = logp_.data();
     b.per_net_returns = own_critic_targets();
     b.returns = b.per_net_returns ? own_returns_.data() : returns_.data();
     b.value_coef = static_cast<float>(hp_.value_loss_coef);
     b.entropy_coef = static_cast<float>(hp_.entropy_coef);
     b.seac_coef = hp_.algo == Algo::kSeac ? static_cast<float>(hp_.seac_coef) : 0.f;
+    b.is_clip = static_cast<float>(hp_.is_clip);
     b.max_grad_norm = static_cast<float>(hp_.max_grad_norm);
     UpdateStats st;
     for (auto* v : {&st.policy_loss, &st.value_loss, &st.entropy, &st.seac_policy_loss,
@@ -302,12 +356,12 @@ class LearnerImpl final : public Learner {
 
   void seed_eval(std::uint64_t seed) override { eval_rng_ = LearnerRng(seed ^ kEvalStream); }
 
-  void forward_eval(const float* obs, int n, float* logits, float* values) override {
+  void forward_eval(const float* obs, int n, float* head, float* values) override {
     if (n < 0) throw std::runtime_error("learner forward_eval(): n must be >= 0, got " + std::to_string(n));
     for (int a = 0; a < N_; ++a) {
       eval_forward(a, obs, n);
       for (int r = 0; r < n; ++r) {
-        std::memcpy(logits + (static_cast<long>(r) * N_ + a) * A_, eval_logits_.data() + static_cast<long>(r) * A_,
+        std::memcpy(head + (static_cast<long>(r) * N_ + a) * A_, eval_head_.data() + static_cast<long>(r) * A_,
                     sizeof(float) * A_);
         values[static_cast<long>(r) * N_ + a] = eval_values_[static_cast<std::size_t>(r)];
       }
@@ -315,11 +369,12 @@ class LearnerImpl final : public Learner {
   }
 
   void act_eval(const float* obs, int n, int* actions, bool greedy) override {
+    check_kind("act_eval", false);
     if (n < 0) throw std::runtime_error("learner act_eval(): n must be >= 0, got " + std::to_string(n));
     for (int a = 0; a < N_; ++a) {
       eval_forward(a, obs, n);
       for (int r = 0; r < n; ++r) {
-        const float* z = eval_logits_.data() + static_cast<long>(r) * A_;
+        const float* z = eval_head_.data() + static_cast<long>(r) * A_;
         int action = 0;
         if (greedy) {
           for (int j = 1; j < A_; ++j)
@@ -333,6 +388,32 @@ class LearnerImpl final : public Learner {
     }
   }
 
+  void act_eval(const float* obs, int n, float* actions, bool greedy) override {
+    check_kind("act_eval", true);
+    if (n < 0) throw std::runtime_error("learner act_eval(): n must be >= 0, got " + std::to_string(n));
+    for (int a = 0; a < N_; ++a) {
+      eval_forward(a, obs, n);
+      if (!greedy) {
+        load_log_std(net_of(a));
+        eval_eps_.resize(static_cast<std::size_t>(n) * A_);
+        eval_rng_.normals(eval_eps_.data(), n * A_);
+      }
+      for (int r = 0; r < n; ++r) {
+        const float* mu = eval_head_.data() + static_cast<long>(r) * A_;
+        float* dst = actions + (static_cast<long>(r) * N_ + a) * A_;
+        if (greedy)
+          std::memcpy(dst, mu, sizeof(float) * A_);
+        else
+          sample_gaussian(mu, eval_eps_.data() + static_cast<long>(r) * A_, dst);
+      }
+    }
+  }
+
+  void log_std(float* out) const override {
+    check_kind("log_std", true);
+    for (int a = 0; a < N_; ++a) backend_->log_std(net_of(a), out + static_cast<long>(a) * A_);
+  }
+
   std::string to_bytes() const override {
     const ParamLayout& L = backend_->layout();
     const std::size_t P = static_cast<std::size_t>(nets_) * L.count;
@@ -344,6 +425,8 @@ class LearnerImpl final : public Learner {
     w.bytes().append(kMagic, sizeof(kMagic));
     w.pod(kVersion);
     w.str(algo_name(hp_.algo));
+    w.pod<std::uint8_t>(cont_ ? kKindGaussian : kKindDiscrete);
+    w.pod<std::int32_t>(A_);
     for (int x : {N_, D_, A_, E_, T_, hp_.hidden, nets_, L.count}) w.pod<std::int32_t>(x);
     w.str(hp_.to_json().dump());
     w.vec(params);
@@ -358,6 +441,7 @@ class LearnerImpl final : public Learner {
     w.vec(obs_);
     w.vec(next_obs_);
     w.vec(actions_);
+    w.vec(cont_actions_);
     w.vec(logp_);
     w.vec(value_preds_);
     w.vec(rewards_);
@@ -406,21 +490,36 @@ class LearnerImpl final : public Learner {
     std::memcpy(&stored_sum, buf.data() + buf.size() - 8, 8);
     if (fnv1a(buf.data(), buf.size() - 8) != stored_sum) r.fail("checksum mismatch (corrupt file)");
     const auto version = r.pod<std::uint32_t>();
-    if (version != kVersion)
-      r.fail("version " + std::to_string(version) + ", expected " + std::to_string(kVersion));
+    if (version != 1 && version != kVersion)
+      r.fail("version " + std::to_string(version) + ", expected 1 to " + std::to_string(kVersion));
     const std::string algo = r.str();
     if (algo != algo_name(hp_.algo))
       r.fail("algorithm '" + algo + "' does not match the learner's " + algo_name(hp_.algo));
-    const ParamLayout& L = backend_->layout();
-    const char* names[] = {"agent count", "observation size", "action count", "env count",
-                           "num_steps", "hidden size", "network count", "parameters per network"};
-    const int mine[] = {N_, D_, A_, E_, T_, hp_.hidden, nets_, L.count};
-    for (int i = 0; i < 8; ++i) {
-      const auto x = r.pod<std::int32_t>();
-      if (x != mine[i])
-        r.fail(std::string(names[i]) + " " + std::to_string(x) + " does not match the learner's " +
-               std::to_string(mine[i]));
+    std::uint8_t kind = kKindDiscrete;
+    std::int32_t head = -1;  // version 1: the action count below
+    if (version >= 2) {
+      kind = r.pod<std::uint8_t>();
+      head = r.pod<std::int32_t>();
+      if (kind != kKindDiscrete && kind != kKindGaussian)
+        r.fail("policy kind " + std::to_string(kind) + " unknown (0 discrete, 1 Gaussian)");
     }
+    const ParamLayout& L = backend_->layout();
+    const char* names[] = {"agent count", "observation size", cont_ ? "action dimension" : "action count",
+                           "env count", "num_steps", "hidden size", "network count", "parameters per network"};
+    const int mine[] = {N_, D_, A_, E_, T_, hp_.hidden, nets_, L.count};
+    std::int32_t theirs[8];
+    for (auto& x : theirs) x = r.pod<std::int32_t>();
+    if (version < 2) head = theirs[2];
+    const bool file_cont = kind == kKindGaussian;
+    if (file_cont != cont_)
+      r.fail(std::string("a ") + (file_cont ? "continuous" : "discrete") + " policy (" +
+             describe_policy(file_cont, head) + ") does not fit this " + (cont_ ? "continuous" : "discrete") +
+             " learner (" + describe_policy(cont_, A_) + ")");
+    if (head != theirs[2]) r.fail("policy head size " + std::to_string(head) + " does not match its action count");
+    for (int i = 0; i < 8; ++i)
+      if (theirs[i] != mine[i])
+        r.fail(std::string(names[i]) + " " + std::to_string(theirs[i]) + " does not match the learner's " +
+               std::to_string(mine[i]));
     (void)r.str();  // hyperparameters at save time (informational)
     const std::size_t P = static_cast<std::size_t>(nets_) * L.count;
     auto params = r.vec<float>(P, "parameters");
@@ -436,6 +535,8 @@ class LearnerImpl final : public Learner {
     auto obs = r.vec<float>(obs_.size(), "observations");
     auto next_obs = r.vec<float>(next_obs_.size(), "next observations");
     auto actions = r.vec<int>(actions_.size(), "actions");
+    std::vector<float> cont_actions;
+    if (version >= 2) cont_actions = r.vec<float>(cont_actions_.size(), "continuous actions");
     auto logp = r.vec<float>(logp_.size(), "log-probabilities");
     auto value_preds = r.vec<float>(value_preds_.size(), "values");
     auto rewards = r.vec<float>(rewards_.size(), "rewards");
@@ -444,6 +545,8 @@ class LearnerImpl final : public Learner {
     if (!r.at_checksum()) r.fail("unexpected bytes after the rollout storage");
     for (int x : actions)
       if (x < 0 || x >= A_) r.fail("stored action " + std::to_string(x) + " out of range");
+    for (float x : cont_actions)
+      if (!std::isfinite(x)) r.fail("stored continuous action is not finite");
     for (std::int64_t s : steps)
       if (s < 0) r.fail("negative Adam step count");
 
@@ -458,6 +561,7 @@ class LearnerImpl final : public Learner {
     obs_ = std::move(obs);
     next_obs_ = std::move(next_obs);
     actions_ = std::move(actions);
+    cont_actions_ = std::move(cont_actions);
     logp_ = std::move(logp);
     value_preds_ = std::move(value_preds);
     rewards_ = std::move(rewards);
@@ -473,16 +577,46 @@ class LearnerImpl final : public Learner {
     return hp_.algo == Algo::kSeac && hp_.seac_own_critic_targets;
   }
   int net_of(int agent) const { return hp_.algo == Algo::kSnac ? 0 : agent; }
+  std::string kind_text() const {
+    return std::string(cont_ ? "continuous" : "discrete") + " policy (" + describe_policy(cont_, A_) + ")";
+  }
+  // Refuses the overload of the other action kind.
+  void check_kind(const char* what, bool continuous) const {
+    if (continuous == cont_) return;
+    throw std::runtime_error(std::string("learner ") + what + "(): this learner has a " + kind_text() +
+                             ", call the " + (cont_ ? "float" : "int") + " overload");
+  }
+  void check_can_act(bool continuous) const {
+    check_kind("act", continuous);
+    if (!started_) throw std::runtime_error("learner act(): start() was not called");
+    if (step_ >= T_)
+      throw std::runtime_error("learner act(): rollout full (" + std::to_string(T_) +
+                               " steps), call update()");
+  }
+  // Network `net`'s log_std, sigma and 1/sigma into ls_, std_, inv_std_.
+  void load_log_std(int net) {
+    backend_->log_std(net, ls_.data());
+    for (int j = 0; j < A_; ++j) {
+      std_[j] = std::exp(ls_[j]);
+      inv_std_[j] = std::exp(-ls_[j]);
+    }
+  }
+  // a = mu + sigma * eps into `out` [A]; returns log pi(a) (the density of
+  // the unclipped sample). ls_/std_/inv_std_ must be loaded.
+  float sample_gaussian(const float* mu, const double* eps, float* out) const {
+    for (int j = 0; j < A_; ++j) out[j] = mu[j] + std_[j] * static_cast<float>(eps[j]);
+    return gaussian_log_prob(A_, out, mu, ls_.data(), inv_std_.data());
+  }
   // Agent a's rows of `obs` `[n][agent][feature]` through its network, into
-  // eval_logits_ `[n][actions]` and eval_values_ `[n]`.
+  // eval_head_ `[n][head]` and eval_values_ `[n]`.
   void eval_forward(int a, const float* obs, int n) {
     eval_obs_.resize(static_cast<std::size_t>(n) * D_);
-    eval_logits_.resize(static_cast<std::size_t>(n) * A_);
+    eval_head_.resize(static_cast<std::size_t>(n) * A_);
     eval_values_.resize(static_cast<std::size_t>(n));
     for (int r = 0; r < n; ++r)
       std::memcpy(eval_obs_.data() + static_cast<long>(r) * D_, obs + (static_cast<long>(r) * N_ + a) * D_,
                   sizeof(float) * D_);
-    backend_->forward(net_of(a), eval_obs_.data(), n, eval_logits_.data(), eval_values_.data());
+    backend_->forward(net_of(a), eval_obs_.data(), n, eval_head_.data(), eval_values_.data());
   }
   float* obs_at(int a, int t, int e) {
     return obs_.data() + ((static_cast<long>(a) * T_ + t) * E_ + e) * D_;
@@ -514,16 +648,20 @@ class LearnerImpl final : public Learner {
 
   Hyperparams hp_;
   LearnerShape shape_;
-  int N_, E_, T_, D_, A_, B_, nets_;
+  bool cont_;  // diagonal Gaussian policy
+  int N_, E_, T_, D_, A_, B_, nets_;  // A_: head size (num_actions or action_dim)
   std::unique_ptr<NetBackend> backend_;
   LearnerRng rng_, eval_rng_;
   bool started_ = false, acted_ = false;
   int step_ = 0;
   std::vector<float> obs_, next_obs_;
   std::vector<int> actions_;
+  std::vector<float> cont_actions_;
   std::vector<float> logp_, value_preds_, rewards_, masks_, bad_masks_, returns_, own_returns_;
-  std::vector<float> tmp_values_, tmp_returns_, logits_, values_;
-  std::vector<float> eval_obs_, eval_logits_, eval_values_;
+  std::vector<float> tmp_values_, tmp_returns_, head_, values_;
+  std::vector<float> ls_, std_, inv_std_;  // Gaussian acting: one network's log_std, sigma, 1/sigma
+  std::vector<double> eps_, eval_eps_;     // standard-normal draws of one act / act_eval
+  std::vector<float> eval_obs_, eval_head_, eval_values_;
 };
 
 }  // namespace
@@ -544,7 +682,10 @@ std::unique_ptr<Learner> Learner::create(const Hyperparams& hp, const LearnerSha
   };
   positive(shape.num_agents, "num_agents");
   positive(shape.obs_size, "obs_size");
-  positive(shape.num_actions, "num_actions");
+  if (shape.num_actions < 0 || shape.action_dim < 0 || (shape.num_actions > 0) == (shape.action_dim > 0))
+    throw std::runtime_error("learner shape: exactly one of num_actions (Discrete) and action_dim (Box) must be "
+                             "positive, the other 0; got num_actions " + std::to_string(shape.num_actions) +
+                             " and action_dim " + std::to_string(shape.action_dim));
   positive(shape.num_envs, "num_envs");
   if (shape.num_envs != hp.num_processes)
     throw std::runtime_error("learner shape: num_envs " + std::to_string(shape.num_envs) +
@@ -554,14 +695,24 @@ std::unique_ptr<Learner> Learner::create(const Hyperparams& hp, const LearnerSha
   // anything is allocated: the rollout observations and the parameters of
   // all networks must each fit in 2^26 floats (256 MiB).
   constexpr double kMaxFloats = 67108864.0;
-  const double D = shape.obs_size, H = hp.hidden, A = shape.num_actions;
+  const double D = shape.obs_size, H = hp.hidden, A = shape.head();
   const double rollout = static_cast<double>(shape.num_agents) * hp.num_steps * hp.num_processes * D;
   const double nets = hp.algo == Algo::kSnac ? 1 : shape.num_agents;
-  const double params = nets * (2 * (D * H + H * H + 2 * H) + H * (A + 1) + A + 1);
+  // The Gaussian layout has dist.logstd [A] beyond the Categorical one.
+  const double params =
+      nets * (2 * (D * H + H * H + 2 * H) + H * (A + 1) + A + 1 + (shape.continuous() ? A : 0));
+  const double rollout_actions =
+      shape.continuous() ? static_cast<double>(shape.num_agents) * hp.num_steps * hp.num_processes * A : 0;
   if (rollout > kMaxFloats)
     throw std::runtime_error("learner shape: rollout storage of " + std::to_string(shape.num_agents) + " agents x " +
                              std::to_string(hp.num_steps) + " steps x " + std::to_string(hp.num_processes) +
                              " envs x " + std::to_string(shape.obs_size) + " features is too large (at most " +
+                             std::to_string(static_cast<long long>(kMaxFloats)) + " floats)");
+  if (rollout_actions > kMaxFloats)
+    throw std::runtime_error("learner shape: rollout storage of " + std::to_string(shape.num_agents) + " agents x " +
+                             std::to_string(hp.num_steps) + " steps x " + std::to_string(hp.num_processes) +
+                             " envs x " + std::to_string(shape.action_dim) +
+                             " action dimensions is too large (at most " +
                              std::to_string(static_cast<long long>(kMaxFloats)) + " floats)");
   if (params > kMaxFloats)
     throw std::runtime_error("learner shape: networks of hidden size " + std::to_string(hp.hidden) + " on " +

@@ -27,19 +27,24 @@ ParamLayout::ParamLayout(const NetShape& s) : shape(s) {
   bv = take(1);
   wp = take(A * H);
   bp = take(A);
+  ls = s.gaussian ? take(A) : -1;
   count = o;
 }
 
 std::vector<ParamTensor> ParamLayout::tensors() const {
   const int D = shape.obs, H = shape.hidden, A = shape.actions;
-  return {
+  const bool g = shape.gaussian;
+  std::vector<ParamTensor> t = {
       {"base.actor.0.weight", H, D, w1a},     {"base.actor.0.bias", H, 0, b1a},
       {"base.actor.2.weight", H, H, w2a},     {"base.actor.2.bias", H, 0, b2a},
       {"base.critic.0.weight", H, D, w1c},    {"base.critic.0.bias", H, 0, b1c},
       {"base.critic.2.weight", H, H, w2c},    {"base.critic.2.bias", H, 0, b2c},
       {"base.critic_linear.weight", 1, H, wv}, {"base.critic_linear.bias", 1, 0, bv},
-      {"dist.linear.weight", A, H, wp},       {"dist.linear.bias", A, 0, bp},
+      {g ? "dist.fc_mean.weight" : "dist.linear.weight", A, H, wp},
+      {g ? "dist.fc_mean.bias" : "dist.linear.bias", A, 0, bp},
   };
+  if (g) t.push_back({"dist.logstd", A, 0, ls});
+  return t;
 }
 
 namespace {
@@ -78,7 +83,7 @@ void init_params(const ParamLayout& layout, LearnerRng& rng, float* params) {
   const double relu_gain = std::sqrt(2.0);
   for (const ParamTensor& t : layout.tensors()) {
     float* p = params + t.offset;
-    if (t.cols == 0) {
+    if (t.cols == 0) {  // biases and dist.logstd
       for (int i = 0; i < t.rows; ++i) p[i] = 0.f;
     } else {
       const bool policy_head = t.offset == layout.wp;

@@ -3,7 +3,11 @@
 //  - NetShape and the canonical flat parameter layout of one actor-critic,
 //    in the order and with the names of upstream seac/model.py
 //    (Policy.parameters()): base.actor.{0,2}, base.critic.{0,2},
-//    base.critic_linear, dist.linear; weights row-major [out][in];
+//    base.critic_linear, dist.linear; weights row-major [out][in]. A
+//    diagonal-Gaussian policy (continuous actions) has the same tensors with
+//    the head named dist.fc_mean (its outputs are the means) and one more
+//    tensor at the end, dist.logstd [actions]: the state-independent log
+//    standard deviations (a2c-ppo-acktr's DiagGaussian names);
 //  - the orthogonal initialisation (upstream utils.init);
 //  - the NetBackend interface: acting forward, critic forward, one update of
 //    every network with the SEAC/IAC/SNAC losses, parameter and Adam state
@@ -24,7 +28,8 @@ namespace seac::agents {
 struct NetShape {
   int obs = 0;
   int hidden = 0;
-  int actions = 0;
+  int actions = 0;        // policy head outputs: logits (Categorical) or means (Gaussian)
+  bool gaussian = false;  // diagonal Gaussian over `actions` floats, learned log_std
 };
 
 // One parameter tensor of the canonical layout.
@@ -41,8 +46,10 @@ struct ParamLayout {
   explicit ParamLayout(const NetShape& s);
   NetShape shape;
   // base.actor.0, base.actor.2, base.critic.0, base.critic.2,
-  // base.critic_linear, dist.linear: weight then bias each.
+  // base.critic_linear, dist.linear (dist.fc_mean): weight then bias each;
+  // ls: dist.logstd (Gaussian only, -1 otherwise).
   int w1a, b1a, w2a, b2a, w1c, b1c, w2c, b2c, wv, bv, wp, bp;
+  int ls = -1;
   int count;  // floats per network
   std::vector<ParamTensor> tensors() const;
 };
@@ -51,7 +58,8 @@ struct ParamLayout {
 // QR-with-sign-correction construction on a standard-normal matrix, drawn
 // from `rng`), gain sqrt(2) for the four hidden layers and the critic head
 // (critic_linear uses the same init_ lambda as the MLP layers upstream),
-// 0.01 for the policy head; every bias 0. Writes one network into `params`.
+// 0.01 for the policy head; every bias 0 and a Gaussian's log_std 0 (std 1).
+// Writes one network into `params`.
 void init_params(const ParamLayout& layout, LearnerRng& rng, float* params);
 
 struct AdamConfig {
@@ -61,6 +69,20 @@ struct AdamConfig {
   double beta2 = 0.999;
 };
 
+// log N(a; mu, exp(log_std)^2) summed over `n` dimensions, in float, the
+// way both the learner (acting) and the fast backend (update) compute it;
+// inv_std = exp(-log_std).
+constexpr float kHalfLog2Pi = 0.91893853320467274f;  // 0.5 * log(2 pi)
+inline float gaussian_log_prob(int n, const float* a, const float* mu, const float* log_std,
+                               const float* inv_std) {
+  float s = 0.f;
+  for (int j = 0; j < n; ++j) {
+    const float u = (a[j] - mu[j]) * inv_std[j];
+    s += -0.5f * u * u - log_std[j] - kHalfLog2Pi;
+  }
+  return s;
+}
+
 // Everything one update needs, pointers into the learner's storage.
 // B = num_steps * num_envs samples per agent, rows in [step][env] order.
 struct UpdateBatch {
@@ -68,7 +90,8 @@ struct UpdateBatch {
   int num_agents = 0;
   int batch = 0;              // B
   const float* obs = nullptr;       // [agent][B][obs]
-  const int* actions = nullptr;     // [agent][B]
+  const int* actions = nullptr;     // [agent][B] (Categorical)
+  const float* cont_actions = nullptr;  // [agent][B][actions] (Gaussian)
   const float* old_logp = nullptr;  // [agent][B] log pi_k(a_k|o_k) when acting
   // Targets for net n on agent k's samples: returns + (n * num_agents + k) * B
   // when per_net_returns (seac_own_critic_targets), else returns + k * B.
@@ -77,6 +100,7 @@ struct UpdateBatch {
   float value_coef = 0.5f;
   float entropy_coef = 0.01f;
   float seac_coef = 1.0f;
+  float is_clip = 0.f;  // > 0: SEAC importance weights clipped to at most this
   float max_grad_norm = 0.5f;
 
   const float* returns_for(int net, int agent) const {
@@ -91,8 +115,11 @@ class NetBackend {
   virtual int num_nets() const = 0;
   virtual const ParamLayout& layout() const = 0;
 
-  // No autograd: logits [n][actions] and values [n] of network `net`.
-  virtual void forward(int net, const float* obs, int n, float* logits, float* values) = 0;
+  // No autograd: the policy head [n][actions] (logits, or Gaussian means)
+  // and values [n] of network `net`.
+  virtual void forward(int net, const float* obs, int n, float* head, float* values) = 0;
+  // Gaussian only: network `net`'s log standard deviations [actions].
+  virtual void log_std(int net, float* out) const = 0;
   // Critic only: values [n].
   virtual void values(int net, const float* obs, int n, float* values) = 0;
   // One optimiser step of every network (see learner.cpp for the losses).

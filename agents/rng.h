@@ -47,6 +47,22 @@ class LearnerRng {
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
 
+  // n standard normals into `out` by Box-Muller, both values of each pair of
+  // uniforms used (cos, then sin; the sin of the last pair is dropped when n
+  // is odd). Nothing is cached between calls, so the stream depends only on
+  // the generator and the n of each call. Used for Gaussian action noise.
+  void normals(double* out, int n) {
+    for (int i = 0; i < n; i += 2) {
+      double u1 = uniform();
+      const double u2 = uniform();
+      if (u1 < 1e-300) u1 = 1e-300;
+      const double r = std::sqrt(-2.0 * std::log(u1));
+      const double t = 6.283185307179586 * u2;
+      out[i] = r * std::cos(t);
+      if (i + 1 < n) out[i + 1] = r * std::sin(t);
+    }
+  }
+
   const std::array<std::uint64_t, 4>& words() const { return s_; }
   void set_words(const std::array<std::uint64_t, 4>& w) { s_ = w; }
 

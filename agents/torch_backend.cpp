@@ -1,7 +1,8 @@
 // The LibTorch reference backend: one upstream-shaped Policy module per
-// network (parameter names as in seac/model.py), autograd losses written as
-// seac/a2c.py writes them, torch::nn::utils::clip_grad_norm_ and
-// torch::optim::Adam per network. The fast backend is tested against it.
+// network (parameter names as in seac/model.py; a Gaussian policy's head as
+// a2c-ppo-acktr's DiagGaussian: dist.fc_mean and dist.logstd), autograd
+// losses written as seac/a2c.py writes them, torch::nn::utils::clip_grad_norm_
+// and torch::optim::Adam per network. The fast backend is tested against it.
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -37,22 +38,37 @@ struct CategoricalHeadImpl : torch::nn::Module {
 };
 TORCH_MODULE(CategoricalHead);
 
+// Means from a linear layer, state-independent log standard deviations.
+struct DiagGaussianHeadImpl : torch::nn::Module {
+  DiagGaussianHeadImpl(int hidden, int actions) {
+    fc_mean = register_module("fc_mean", torch::nn::Linear(hidden, actions));
+    logstd = register_parameter("logstd", torch::zeros({actions}));
+  }
+  torch::nn::Linear fc_mean{nullptr};
+  torch::Tensor logstd;
+};
+TORCH_MODULE(DiagGaussianHead);
+
 struct PolicyImpl : torch::nn::Module {
   explicit PolicyImpl(const NetShape& s) {
     base = register_module("base", MlpBase(s.obs, s.hidden));
-    dist = register_module("dist", CategoricalHead(s.hidden, s.actions));
+    if (s.gaussian)
+      gauss = register_module("dist", DiagGaussianHead(s.hidden, s.actions));
+    else
+      dist = register_module("dist", CategoricalHead(s.hidden, s.actions));
   }
-  // Returns {values [n], logits [n][actions]}.
+  // Returns {values [n], head [n][actions]} (logits, or Gaussian means).
   std::pair<torch::Tensor, torch::Tensor> forward(const torch::Tensor& x) {
     torch::Tensor v = base->critic_linear(base->critic->forward(x)).squeeze(1);
-    torch::Tensor logits = dist->linear(base->actor->forward(x));
-    return {v, logits};
+    const torch::Tensor h = base->actor->forward(x);
+    return {v, dist ? dist->linear(h) : gauss->fc_mean(h)};
   }
   torch::Tensor value(const torch::Tensor& x) {
     return base->critic_linear(base->critic->forward(x)).squeeze(1);
   }
   MlpBase base{nullptr};
   CategoricalHead dist{nullptr};
+  DiagGaussianHead gauss{nullptr};
 };
 TORCH_MODULE(Policy);
 
@@ -71,15 +87,23 @@ class TorchBackend final : public NetBackend {
     const auto tensors = layout_.tensors();
     for (int n = 0; n < num_nets; ++n) {
       nets_.emplace_back(shape);
+      // The parameters in the canonical order, found by name (a module's own
+      // parameters come before its submodules', so dist.logstd would
+      // otherwise precede dist.fc_mean).
       const auto named = nets_.back()->named_parameters();
       if (named.size() != tensors.size())
         throw std::logic_error("torch backend: unexpected parameter count");
-      for (std::size_t i = 0; i < tensors.size(); ++i)
-        if (named[i].key() != tensors[i].name || named[i].value().numel() != tensors[i].size())
-          throw std::logic_error("torch backend: parameter " + named[i].key() +
+      std::vector<torch::Tensor> ordered;
+      for (const ParamTensor& t : tensors) {
+        const torch::Tensor* p = named.find(t.name);
+        if (!p || p->numel() != t.size())
+          throw std::logic_error("torch backend: parameter " + t.name +
                                  " does not match the canonical layout");
+        ordered.push_back(*p);
+      }
+      params_.push_back(ordered);
       optims_.push_back(std::make_unique<torch::optim::Adam>(
-          nets_.back()->parameters(),
+          ordered,
           torch::optim::AdamOptions(adam.lr).eps(adam.eps).betas({adam.beta1, adam.beta2})));
     }
   }
@@ -93,6 +117,12 @@ class TorchBackend final : public NetBackend {
     z = z.contiguous();
     std::memcpy(logits, z.data_ptr<float>(), sizeof(float) * n * layout_.shape.actions);
     std::memcpy(values, v.contiguous().data_ptr<float>(), sizeof(float) * n);
+  }
+
+  void log_std(int net, float* out) const override {
+    if (!layout_.shape.gaussian) throw std::logic_error("torch backend: log_std of a Categorical policy");
+    const torch::Tensor ls = nets_[net]->gauss->logstd.detach().contiguous();
+    std::memcpy(out, ls.data_ptr<float>(), sizeof(float) * layout_.shape.actions);
   }
 
   void values(int net, const float* obs, int n, float* values) override {
@@ -109,8 +139,7 @@ class TorchBackend final : public NetBackend {
                                  ") for agent " + std::to_string(n));
     std::vector<float> norms(static_cast<std::size_t>(num_nets()));
     for (int n = 0; n < num_nets(); ++n) {
-      const double norm =
-          torch::nn::utils::clip_grad_norm_(nets_[n]->parameters(), b.max_grad_norm);
+      const double norm = torch::nn::utils::clip_grad_norm_(params_[n], b.max_grad_norm);
       if (!std::isfinite(norm))
         throw std::runtime_error("learner update: non-finite gradient norm for agent " +
                                  std::to_string(n));
@@ -125,7 +154,7 @@ class TorchBackend final : public NetBackend {
     for (int n = 0; n < num_nets(); ++n) {
       losses[n] = totals[n];
       float* dst = grads + static_cast<long>(n) * layout_.count;
-      for (const auto& p : nets_[n]->parameters()) {
+      for (const auto& p : params_[n]) {
         const torch::Tensor g = p.grad().contiguous();
         std::memcpy(dst, g.data_ptr<float>(), sizeof(float) * g.numel());
         dst += g.numel();
@@ -137,23 +166,36 @@ class TorchBackend final : public NetBackend {
   // Losses of every network, backward into the parameters' .grad.
   std::vector<float> compute(const UpdateBatch& b, UpdateStats& st) {
     std::vector<float> totals(static_cast<std::size_t>(num_nets()));
-    const int N = b.num_agents, B = b.batch, D = layout_.shape.obs;
+    const int N = b.num_agents, B = b.batch, D = layout_.shape.obs, A = layout_.shape.actions;
+    const bool gaussian = layout_.shape.gaussian;
     const torch::Tensor obs_all = blob(b.obs, {N * B, D});
     const torch::Tensor act_all =
-        torch::from_blob(const_cast<int*>(b.actions), {N * B}, torch::kInt32).to(torch::kLong);
+        gaussian ? blob(b.cont_actions, {N * B, A})
+                 : torch::from_blob(const_cast<int*>(b.actions), {N * B}, torch::kInt32).to(torch::kLong);
     const torch::Tensor old_logp = blob(b.old_logp, {N, B});
     const float vc = b.value_coef, ec = b.entropy_coef, lam = b.seac_coef;
+    const double half_log_2pi = 0.5 * std::log(2.0 * 3.14159265358979323846);
 
     double w_sum = 0, w_min = 0, w_max = 0;
-    long w_count = 0;
+    long w_count = 0, w_above_10 = 0;
     for (int n = 0; n < num_nets(); ++n) {
       const bool iac = b.algo == Algo::kIac;
       const torch::Tensor x = iac ? obs_all.narrow(0, n * B, B) : obs_all;
       const torch::Tensor a = iac ? act_all.narrow(0, n * B, B) : act_all;
-      auto [values, logits] = nets_[n]->forward(x);
-      const torch::Tensor log_probs = torch::log_softmax(logits, 1);
-      const torch::Tensor logp = log_probs.gather(1, a.unsqueeze(1)).squeeze(1);
-      const torch::Tensor entropy = -(log_probs.exp() * log_probs).sum(1);
+      auto [values, head] = nets_[n]->forward(x);
+      torch::Tensor logp, entropy;
+      if (gaussian) {
+        // torch.distributions.Normal(mu, exp(log_std)).log_prob(a).sum(-1),
+        // entropy().sum(-1).
+        const torch::Tensor log_std = nets_[n]->gauss->logstd;
+        const torch::Tensor var = (2 * log_std).exp();
+        logp = (-(a - head).pow(2) / (2 * var) - log_std - half_log_2pi).sum(1);
+        entropy = (0.5 + half_log_2pi + log_std).sum().expand({head.size(0)});
+      } else {
+        const torch::Tensor log_probs = torch::log_softmax(head, 1);
+        logp = log_probs.gather(1, a.unsqueeze(1)).squeeze(1);
+        entropy = -(log_probs.exp() * log_probs).sum(1);
+      }
       // Block k of the rows: agent k's samples (IAC: only its own block 0).
       auto block = [&](const torch::Tensor& t, int k) { return iac ? t : t.narrow(0, k * B, B); };
 
@@ -185,14 +227,19 @@ class TorchBackend final : public NetBackend {
             if (k == i) continue;
             const torch::Tensor lp = block(logp, k);
             const torch::Tensor other_adv = blob(b.returns_for(n, k), {B}) - block(values, k);
-            const torch::Tensor w = (lp.exp() / (old_logp[k].exp() + 1e-7)).detach();
-            seac_value = seac_value + (w * other_adv.pow(2)).mean();
-            seac_policy = seac_policy + (-w * lp * other_adv.detach()).mean();
-            const float wmin = w.min().item<float>(), wmax = w.max().item<float>();
+            // Densities are not probabilities: the Gaussian weight is the
+            // exponentiated log-ratio (no epsilon).
+            const torch::Tensor raw = gaussian ? (lp - old_logp[k]).exp().detach()
+                                               : (lp.exp() / (old_logp[k].exp() + 1e-7)).detach();
+            const float wmin = raw.min().item<float>(), wmax = raw.max().item<float>();
             if (w_count == 0 || wmin < w_min) w_min = wmin;
             if (w_count == 0 || wmax > w_max) w_max = wmax;
-            w_sum += w.sum().item<double>();
+            w_sum += raw.sum().item<double>();
+            w_above_10 += (raw > 10.f).sum().item<std::int64_t>();
             w_count += B;
+            const torch::Tensor w = b.is_clip > 0.f ? raw.clamp_max(b.is_clip) : raw;
+            seac_value = seac_value + (w * other_adv.pow(2)).mean();
+            seac_policy = seac_policy + (-w * lp * other_adv.detach()).mean();
           }
         }
         total = policy_loss + vc * value_loss - ec * ent + lam * seac_policy +
@@ -210,6 +257,8 @@ class TorchBackend final : public NetBackend {
     st.importance_weight_mean = w_count ? static_cast<float>(w_sum / w_count) : 0.f;
     st.importance_weight_min = static_cast<float>(w_min);
     st.importance_weight_max = static_cast<float>(w_max);
+    st.importance_weight_frac_above_10 =
+        w_count ? static_cast<float>(static_cast<double>(w_above_10) / static_cast<double>(w_count)) : 0.f;
     return totals;
   }
 
@@ -218,7 +267,7 @@ class TorchBackend final : public NetBackend {
   void get_params(float* out) const override {
     for (int n = 0; n < num_nets(); ++n) {
       float* dst = out + static_cast<long>(n) * layout_.count;
-      for (const auto& p : nets_[n]->parameters()) {
+      for (const auto& p : params_[n]) {
         const torch::Tensor c = p.detach().contiguous();
         std::memcpy(dst, c.data_ptr<float>(), sizeof(float) * c.numel());
         dst += c.numel();
@@ -230,7 +279,7 @@ class TorchBackend final : public NetBackend {
     torch::NoGradGuard guard;
     for (int n = 0; n < num_nets(); ++n) {
       const float* src = in + static_cast<long>(n) * layout_.count;
-      for (auto& p : nets_[n]->parameters()) {
+      for (auto& p : params_[n]) {
         p.copy_(blob(src, p.sizes().vec()));
         src += p.numel();
       }
@@ -243,7 +292,7 @@ class TorchBackend final : public NetBackend {
       long off = 0;
       steps[n] = 0;
       auto& state = optims_[n]->state();
-      for (const auto& p : nets_[n]->parameters()) {
+      for (const auto& p : params_[n]) {
         const auto it = state.find(state_key(p));
         if (it == state.end()) {
           std::fill(exp_avg + base + off, exp_avg + base + off + p.numel(), 0.f);
@@ -269,7 +318,7 @@ class TorchBackend final : public NetBackend {
       auto& state = optims_[n]->state();
       state.clear();
       if (steps[n] == 0) continue;
-      for (const auto& p : nets_[n]->parameters()) {
+      for (const auto& p : params_[n]) {
         auto s = std::make_unique<torch::optim::AdamParamState>();
         s->step(steps[n]);
         s->exp_avg(blob(exp_avg + base + off, p.sizes().vec()).clone());
@@ -283,6 +332,7 @@ class TorchBackend final : public NetBackend {
  private:
   ParamLayout layout_;
   std::vector<Policy> nets_;
+  std::vector<std::vector<torch::Tensor>> params_;  // per net, canonical order
   std::vector<std::unique_ptr<torch::optim::Adam>> optims_;
 };
 

@@ -1,6 +1,7 @@
 #include "agents/torchscript.h"
 
 #include <cstdio>
+#include <string>
 #include <stdexcept>
 #include <unistd.h>
 #include <vector>
@@ -14,7 +15,8 @@ namespace seac::agents {
 namespace {
 
 // TorchScript source of the module's methods; parameters are stacked
-// [agent][out][in] (weights) and [agent][out] (biases).
+// [agent][out][in] (weights) and [agent][out] (biases). HEAD is the policy
+// head's attribute prefix: dist_linear (logits) or dist_fc_mean (means).
 constexpr const char* kMethods = R"JIT(
 def _layer(self, x, w, b):
     # x [n, agents, in], w [agents, out, in], b [agents, out]
@@ -23,7 +25,7 @@ def _layer(self, x, w, b):
 def actor(self, obs):
     h = torch.relu(self._layer(obs, self.actor_0_weight, self.actor_0_bias))
     h = torch.relu(self._layer(h, self.actor_2_weight, self.actor_2_bias))
-    return self._layer(h, self.dist_linear_weight, self.dist_linear_bias)
+    return self._layer(h, self.HEAD_weight, self.HEAD_bias)
 
 def critic(self, obs):
     h = torch.relu(self._layer(obs, self.critic_0_weight, self.critic_0_bias))
@@ -40,7 +42,7 @@ def _agent_layer(self, x, w, b, agent: int):
 def agent_forward(self, agent: int, obs):
     h = torch.relu(self._agent_layer(obs, self.actor_0_weight, self.actor_0_bias, agent))
     h = torch.relu(self._agent_layer(h, self.actor_2_weight, self.actor_2_bias, agent))
-    logits = self._agent_layer(h, self.dist_linear_weight, self.dist_linear_bias, agent)
+    logits = self._agent_layer(h, self.HEAD_weight, self.HEAD_bias, agent)
     c = torch.relu(self._agent_layer(obs, self.critic_0_weight, self.critic_0_bias, agent))
     c = torch.relu(self._agent_layer(c, self.critic_2_weight, self.critic_2_bias, agent))
     value = self._agent_layer(c, self.critic_linear_weight, self.critic_linear_bias, agent)
@@ -57,9 +59,13 @@ void export_torchscript(Learner& learner, const std::string& path) {
   std::vector<float> params(static_cast<std::size_t>(nets) * L.count);
   backend.get_params(params.data());
 
+  const bool gaussian = L.shape.gaussian;
+  const int A = L.shape.actions;
+
   torch::jit::Module m("SeacPolicy");
   // Canonical tensor name -> attribute name (dots are not attribute characters).
   for (const ParamTensor& t : L.tensors()) {
+    if (t.offset == L.ls) continue;  // dist.logstd: the log_std attribute below
     std::string name = t.name;
     if (name.rfind("base.", 0) == 0) name = name.substr(5);
     for (char& c : name)
@@ -78,8 +84,17 @@ void export_torchscript(Learner& learner, const std::string& path) {
   m.register_attribute("num_agents", c10::IntType::get(), agents);
   m.register_attribute("obs_size", c10::IntType::get(), learner.shape().obs_size);
   m.register_attribute("num_actions", c10::IntType::get(), learner.shape().num_actions);
+  m.register_attribute("action_dim", c10::IntType::get(), learner.shape().action_dim);
+  if (gaussian) {
+    torch::Tensor log_std = torch::empty({agents, A}, torch::kFloat32);
+    learner.log_std(log_std.data_ptr<float>());
+    m.register_attribute("log_std", c10::TensorType::get(), log_std);
+  }
+  std::string methods = kMethods;
+  const std::string head = gaussian ? "dist_fc_mean" : "dist_linear";
+  for (std::size_t at; (at = methods.find("HEAD")) != std::string::npos;) methods.replace(at, 4, head);
   try {
-    m.define(kMethods);
+    m.define(methods);
   } catch (const c10::Error& e) {
     const std::string what = e.what_without_backtrace();
     throw std::runtime_error("export: TorchScript compile failed: " + what.substr(0, what.find('\n')));

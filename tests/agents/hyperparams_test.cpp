@@ -38,7 +38,7 @@ TEST_CASE("hyperparams: JSON round trip", "[agents][hyperparams]") {
   const nlohmann::json j = hp.to_json();
   CHECK(j.at("algo") == "snac");
   CHECK(j.at("backend") == "torch");
-  CHECK(j.size() == 16);
+  CHECK(j.size() == 17);
   Hyperparams back;
   back.update_from_json(j);
   CHECK(back.to_json() == j);

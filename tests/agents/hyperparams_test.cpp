@@ -149,3 +149,27 @@ TEST_CASE("hyperparams: absurd rollout sizes are refused", "[agents][hyperparams
   hp.set("num_steps", "10001");
   CHECK_THROWS_WITH(hp.validate(), Contains("num_steps") && Contains("10000"));
 }
+
+TEST_CASE("hyperparams: is_clip (SEAC importance-weight clip) defaults off, round-trips, must be >= 0", "[agents][hyperparams]") {
+  Hyperparams hp;
+  CHECK(hp.is_clip == 0.0);
+  CHECK(hp.to_json().at("is_clip") == 0.0);
+  hp.set("is_clip", "2.5");
+  CHECK(hp.is_clip == 2.5);
+  CHECK_NOTHROW(hp.validate());
+  Hyperparams back;
+  back.update_from_json(hp.to_json());
+  CHECK(back.is_clip == 2.5);
+  // Files written before is_clip existed keep the default.
+  nlohmann::json old = Hyperparams{}.to_json();
+  old.erase("is_clip");
+  back.update_from_json(old);
+  CHECK(back.is_clip == 2.5);
+  Hyperparams fresh;
+  fresh.update_from_json(old);
+  CHECK(fresh.is_clip == 0.0);
+  hp.set("is_clip", "-1");
+  CHECK_THROWS_WITH(hp.validate(), Contains("is_clip") && Contains("-1"));
+  CHECK_THROWS_WITH(hp.set("is_clip", "inf"), Contains("is_clip"));
+  CHECK_THROWS_WITH(hp.update_from_json({{"is_clip", "big"}}), Contains("is_clip"));
+}

@@ -1,0 +1,86 @@
+// TorchScript export (agents/torchscript.*): the exported module computes
+// what the learner computes, for Categorical and diagonal-Gaussian policies.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+#include <torch/script.h>
+
+#include "agents/learner.h"
+#include "agents/torchscript.h"
+
+using namespace seac::agents;
+using Catch::Matchers::WithinAbs;
+
+TEST_CASE("torchscript: export matches the learner (discrete and continuous)", "[agents][torchscript]") {
+  const bool continuous = GENERATE(false, true);
+  const Algo algo = GENERATE(Algo::kSeac, Algo::kSnac);
+  INFO((continuous ? "continuous " : "discrete ") << algo_name(algo));
+  const int N = 2, D = 5, E = 3, H = continuous ? 2 : 4;
+  Hyperparams hp;
+  hp.algo = algo;
+  hp.num_processes = E;
+  hp.num_steps = 2;
+  hp.hidden = 8;
+  LearnerShape shape{N, D, continuous ? 0 : H, E};
+  if (continuous) shape.action_dim = H;
+  auto l = Learner::create(hp, shape, 4);
+  // Two updates so that log_std and the head are away from their init.
+  std::vector<float> obs(E * N * D), rew(E * N, 0.5f);
+  std::vector<std::uint8_t> ended(E, 0), trunc(E, 0);
+  for (std::size_t i = 0; i < obs.size(); ++i) obs[i] = std::sin(0.3f * static_cast<float>(i));
+  l->start(obs.data());
+  std::vector<int> ia(E * N);
+  std::vector<float> fa(E * N * H);
+  for (int t = 0; t < 4; ++t) {
+    if (continuous)
+      l->act(fa.data());
+    else
+      l->act(ia.data());
+    for (int i = 0; i < E * N; ++i) rew[i] = continuous ? -fa[i * H] * fa[i * H] : (ia[i] == 1 ? 1.f : 0.f);
+    l->observe(obs.data(), rew.data(), ended.data(), trunc.data());
+    if (t % 2 == 1) l->update();
+  }
+  const std::string path = "/tmp/seac_torchscript_test_" + std::to_string(::getpid()) + ".pt";
+  export_torchscript(*l, path);
+  torch::jit::Module m = torch::jit::load(path);
+  std::remove(path.c_str());
+  CHECK(m.attr("num_agents").toInt() == N);
+  CHECK(m.attr("obs_size").toInt() == D);
+  CHECK(m.attr("num_actions").toInt() == (continuous ? 0 : H));
+  CHECK(m.attr("action_dim").toInt() == (continuous ? H : 0));
+  CHECK(m.hasattr("log_std") == continuous);
+
+  const int n = 3;
+  std::vector<float> x(n * N * D);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::cos(0.7f * static_cast<float>(i));
+  std::vector<float> head(n * N * H), values(n * N);
+  l->forward_eval(x.data(), n, head.data(), values.data());
+  torch::NoGradGuard guard;
+  const torch::Tensor in = torch::from_blob(x.data(), {n, N, D}, torch::kFloat32).clone();
+  const auto out = m.forward({in}).toTuple();
+  const torch::Tensor h = out->elements()[0].toTensor().contiguous();
+  const torch::Tensor v = out->elements()[1].toTensor().contiguous();
+  REQUIRE(h.sizes() == torch::IntArrayRef({n, N, H}));
+  REQUIRE(v.sizes() == torch::IntArrayRef({n, N}));
+  for (int i = 0; i < n * N * H; ++i) CHECK_THAT(h.data_ptr<float>()[i], WithinAbs(head[i], 1e-5));
+  for (int i = 0; i < n * N; ++i) CHECK_THAT(v.data_ptr<float>()[i], WithinAbs(values[i], 1e-5));
+  // agent_forward for agent 1 gives the same rows.
+  const auto one = m.get_method("agent_forward")({1, in.select(1, 1).contiguous()}).toTuple();
+  const torch::Tensor h1 = one->elements()[0].toTensor().contiguous();
+  for (int r = 0; r < n; ++r)
+    for (int j = 0; j < H; ++j) CHECK_THAT(h1[r][j].item<float>(), WithinAbs(head[(r * N + 1) * H + j], 1e-5));
+  if (continuous) {
+    std::vector<float> ls(N * H);
+    l->log_std(ls.data());
+    const torch::Tensor t = m.attr("log_std").toTensor().contiguous();
+    REQUIRE(t.sizes() == torch::IntArrayRef({N, H}));
+    for (int i = 0; i < N * H; ++i) CHECK(t.data_ptr<float>()[i] == ls[i]);
+    CHECK(ls[0] != 0.f);
+  }
+}

@@ -61,11 +61,13 @@
 // is the shared network's for every agent).
 #include "agents/learner.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -335,7 +337,10 @@ class LearnerImpl final : public Learner {
     b.value_coef = static_cast<float>(hp_.value_loss_coef);
     b.entropy_coef = static_cast<float>(hp_.entropy_coef);
     b.seac_coef = hp_.algo == Algo::kSeac ? static_cast<float>(hp_.seac_coef) : 0.f;
-    b.is_clip = static_cast<float>(hp_.is_clip);
+    // A positive clip stays positive in float (else it would read as off).
+    b.is_clip = hp_.is_clip > 0
+                    ? std::max(static_cast<float>(hp_.is_clip), std::numeric_limits<float>::denorm_min())
+                    : 0.f;
     b.max_grad_norm = static_cast<float>(hp_.max_grad_norm);
     UpdateStats st;
     for (auto* v : {&st.policy_loss, &st.value_loss, &st.entropy, &st.seac_policy_loss,

@@ -1,5 +1,6 @@
 #include "render/record.h"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -12,14 +13,23 @@ namespace seac::render {
 
 PolicyFn random_policy(std::uint64_t seed) {
   auto rng = std::make_shared<sim::Rng>(seed);
-  return [rng](const sim::Env& env, int* actions) {
+  return [rng](const sim::Env& env, sim::ActionBuffer& actions) {
     const sim::ActionSpace& space = env.action_space();
-    if (!space.discrete())
-      throw std::runtime_error("random policy: " + env.family() + " has a continuous action space");
     const int dims = space.dims();
+    if (!space.discrete()) {
+      for (int a = 0; a < env.num_agents(); ++a)
+        for (int d = 0; d < dims; ++d) {
+          const double lo = space.low[static_cast<std::size_t>(d)], hi = space.high[static_cast<std::size_t>(d)];
+          if (!std::isfinite(lo) || !std::isfinite(hi))
+            throw std::runtime_error("random policy: " + env.family() + " has an unbounded action component " +
+                                     std::to_string(d));
+          actions.floats()[a * dims + d] = static_cast<float>(lo + (hi - lo) * rng->uniform());
+        }
+      return;
+    }
     for (int a = 0; a < env.num_agents(); ++a)
       for (int d = 0; d < dims; ++d)
-        actions[a * dims + d] = static_cast<int>(rng->below(static_cast<std::uint64_t>(space.nvec[d])));
+        actions.ints()[a * dims + d] = static_cast<int>(rng->below(static_cast<std::uint64_t>(space.nvec[d])));
   };
 }
 
@@ -71,7 +81,7 @@ RecordResult record_episodes(sim::Env& env, const PolicyFn& policy, const std::s
 
   RecordResult result;
   Image frame;
-  std::vector<int> actions(static_cast<std::size_t>(env.num_agents()) * env.action_space().dims());
+  sim::ActionBuffer actions(env.action_space(), static_cast<std::size_t>(env.num_agents()));
   auto emit = [&] {
     renderer.render(env, frame);
     if (video) video->write(frame);
@@ -86,8 +96,8 @@ RecordResult record_episodes(sim::Env& env, const PolicyFn& policy, const std::s
     emit();
     int steps = 0;
     while (true) {
-      policy(env, actions.data());
-      env.step(actions.data());
+      policy(env, actions);
+      env.step(actions);
       ++steps;
       for (int a = 0; a < env.num_agents(); ++a) ret[a] += env.rewards()[a];
       emit();

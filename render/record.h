@@ -5,7 +5,8 @@
 //   seac::render::record_episode(env, policy, "run/videos/update_1000.mp4", {});
 //
 // A policy writes one joint action (`num_agents * action_space().dims()`
-// ints, agent-major, as Env::step takes) for the environment's current
+// numbers, agent-major: ints for a discrete space, floats for a Box, as
+// Env::step takes) into a buffer sized for the environment, for its current
 // observations. The environment is stepped only through `step`/`reset`;
 // rendering never changes its trajectory.
 #pragma once
@@ -22,11 +23,11 @@
 
 namespace seac::render {
 
-using PolicyFn = std::function<void(const sim::Env& env, int* actions)>;
+using PolicyFn = std::function<void(const sim::Env& env, sim::ActionBuffer& actions)>;
 
-// Uniform random discrete actions from a generator of its own (seeded with
-// `seed`), so the environment's generator is untouched. Throws for a
-// continuous action space when called.
+// Uniform random actions from a generator of its own (seeded with `seed`),
+// so the environment's generator is untouched: every discrete choice, or
+// uniform in a Box (whose bounds must then be finite).
 PolicyFn random_policy(std::uint64_t seed);
 
 struct RecordOptions {

@@ -13,6 +13,7 @@
 #include <GLFW/glfw3.h>
 
 #include "render/osmesa_context.h"
+#include "sim/adapter/particle_actions.h"
 #include "sim/grid/lbf.h"
 #include "sim/grid/rware.h"
 
@@ -76,7 +77,7 @@ struct State {
   int agent = 0;                 // selected agent (keyboard play)
   int pending = -1;              // keyboard action to apply, -1 none
   std::vector<int> loading;      // LBF agents that keep loading
-  std::vector<int> actions;
+  sim::ActionBuffer actions;
   std::vector<float> returns;
   int t = 0;
   bool dirty = true;             // the frame must be drawn again
@@ -216,7 +217,9 @@ Play play_mode(const sim::Env& env, bool has_policy) {
   if (has_policy) return Play::kPolicy;
   const std::string f = env.family();
   if (f == "lbf") return Play::kLbf;
-  if (f == "rware" || f == "mj-rware") return Play::kRware;
+  // Keyboard play drives the discrete actions; a continuous predator-prey
+  // takes MPE's discrete forces as floats, a continuous warehouse needs a policy.
+  if (f == "rware" || (f == "mj-rware" && env.action_space().discrete())) return Play::kRware;
   if (f == "mj-predator-prey") return Play::kParticle;
   return Play::kNone;
 }
@@ -293,7 +296,7 @@ ViewerResult run_viewer(sim::Env& env, const PolicyFn& policy, const ViewerOptio
   s.renderer = std::move(renderer);
   s.paused = options.start_paused;
   s.info = options.print_info;
-  s.actions.assign(static_cast<std::size_t>(env.num_agents()) * env.action_space().dims(), 0);
+  s.actions.resize(env.action_space(), static_cast<std::size_t>(env.num_agents()));
   s.returns.assign(static_cast<std::size_t>(env.num_agents()), 0.0f);
   glfwSetWindowUserPointer(window, &s);
   glfwSetKeyCallback(window, key_callback);
@@ -324,13 +327,18 @@ ViewerResult run_viewer(sim::Env& env, const PolicyFn& policy, const ViewerOptio
   auto do_step = [&](bool from_keys) {
     if (from_keys) {
       const int dims = env.action_space().dims();
-      std::fill(s.actions.begin(), s.actions.end(), 0);
-      for (int i : s.loading) s.actions[static_cast<std::size_t>(i * dims)] = sim::LbfEnv::kLoad;
-      s.actions[static_cast<std::size_t>(s.agent * dims)] = s.pending;
+      if (s.actions.is_float()) {  // continuous predator-prey: the key's MPE force
+        std::fill(s.actions.floats(), s.actions.floats() + s.actions.size(), 0.0f);
+        sim::adapter::particle_controls(s.pending, s.actions.floats() + s.agent * dims);
+      } else {
+        std::fill(s.actions.ints(), s.actions.ints() + s.actions.size(), 0);
+        for (int i : s.loading) s.actions.ints()[static_cast<std::size_t>(i * dims)] = sim::LbfEnv::kLoad;
+        s.actions.ints()[static_cast<std::size_t>(s.agent * dims)] = s.pending;
+      }
     } else {
-      policy(env, s.actions.data());
+      policy(env, s.actions);
     }
-    env.step(s.actions.data());
+    env.step(s.actions);
     s.dirty = true;
     ++s.t;
     ++s.result.steps;

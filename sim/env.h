@@ -90,6 +90,34 @@ class Actions {
   const float* floats_ = nullptr;
 };
 
+// Storage for joint actions of `rows` agents (one env's agents, or every
+// copy's): integers for a discrete space, floats for a Box. Allocated once;
+// `view()` is what `Env::step` and `VectorEnv::step` take.
+class ActionBuffer {
+ public:
+  ActionBuffer() = default;
+  ActionBuffer(const ActionSpace& space, std::size_t rows) { resize(space, rows); }
+  void resize(const ActionSpace& space, std::size_t rows) {
+    float_ = !space.discrete();
+    const std::size_t n = rows * static_cast<std::size_t>(space.dims());
+    ints_.assign(float_ ? 0 : n, 0);
+    floats_.assign(float_ ? n : 0, 0.0f);
+  }
+  bool is_float() const { return float_; }
+  std::size_t size() const { return float_ ? floats_.size() : ints_.size(); }
+  int* ints() { return ints_.data(); }
+  float* floats() { return floats_.data(); }
+  const int* ints() const { return ints_.data(); }
+  const float* floats() const { return floats_.data(); }
+  Actions view() const { return float_ ? Actions(floats_.data()) : Actions(ints_.data()); }
+  operator Actions() const { return view(); }  // NOLINT: implicit by design
+
+ private:
+  bool float_ = false;
+  std::vector<int> ints_;
+  std::vector<float> floats_;
+};
+
 class Env {
  public:
   virtual ~Env() = default;

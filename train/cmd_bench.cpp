@@ -29,7 +29,7 @@ void run_bench_env(const BenchEnvOptions& o) {
   const sim::ActionSpace& space = env->action_space();
   const int agents = env->num_agents();
   const int dims = space.dims();
-  std::vector<int> actions(static_cast<std::size_t>(agents * dims));
+  sim::ActionBuffer actions(space, static_cast<std::size_t>(agents));
   sim::Rng action_rng(o.seed ^ 0x5eacbe7cULL);
   env->reset(o.seed);
 
@@ -41,10 +41,16 @@ void run_bench_env(const BenchEnvOptions& o) {
   for (;;) {
     for (int k = 0; k < 256; ++k) {
       for (int a = 0; a < agents; ++a)
-        for (int d = 0; d < dims; ++d)
-          actions[static_cast<std::size_t>(a * dims + d)] =
-              static_cast<int>(action_rng.below(static_cast<std::uint64_t>(space.nvec[static_cast<std::size_t>(d)])));
-      env->step(actions.data());
+        for (int d = 0; d < dims; ++d) {
+          const auto k = static_cast<std::size_t>(d);
+          if (actions.is_float())  // uniform in the Box
+            actions.floats()[a * dims + d] =
+                static_cast<float>(space.low[k] + (space.high[k] - space.low[k]) * action_rng.uniform());
+          else
+            actions.ints()[a * dims + d] =
+                static_cast<int>(action_rng.below(static_cast<std::uint64_t>(space.nvec[k])));
+        }
+      env->step(actions);
       checksum += env->obs_all()[0];
       if (env->done() || env->truncated()) {
         env->reset();

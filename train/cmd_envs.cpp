@@ -24,7 +24,12 @@ void add_envs_command(CLI::App& app) {
       j["params"] = spec.params;
       j["agents"] = env->num_agents();
       j["obs_size"] = env->obs_size();
-      j["action_space"] = env->action_space().nvec;
+      const sim::ActionSpace& as = env->action_space();
+      if (as.discrete()) {
+        j["action_space"] = as.nvec;  // nvec: Discrete(n) is [n]
+      } else {
+        j["action_space"] = {{"type", "Box"}, {"low", as.low}, {"high", as.high}};
+      }
       std::cout << j.dump(2) << "\n";
       return;
     }

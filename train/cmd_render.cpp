@@ -21,6 +21,7 @@
 #include "render/record.h"
 #include "sim/registry.h"
 #include "train/commands.h"
+#include "train/evaluate.h"
 #include "train/policy_env.h"
 #include "train/trainer.h"
 
@@ -156,7 +157,7 @@ void run_bench_render(const BenchRenderCli& o) {
     video = std::make_unique<render::VideoWriter>(path, vo);
   }
   auto policy = render::random_policy(o.seed);
-  std::vector<int> actions(static_cast<std::size_t>(env->num_agents()) * env->action_space().dims());
+  sim::ActionBuffer actions(env->action_space(), static_cast<std::size_t>(env->num_agents()));
   env->reset(o.seed);
   render::Image frame;
   using clock = std::chrono::steady_clock;
@@ -166,8 +167,8 @@ void run_bench_render(const BenchRenderCli& o) {
   for (int k = 0; k < o.frames; ++k) {
     const auto a = clock::now();
     if (k > 0) {
-      policy(*env, actions.data());
-      env->step(actions.data());
+      policy(*env, actions);
+      env->step(actions);
       if (env->done() || env->truncated()) env->reset();
     }
     const auto b = clock::now();
@@ -224,8 +225,8 @@ void record_training_video(const train::VideoRequest& r) {
   if (ec) throw std::runtime_error("video: cannot create '" + dir.string() + "': " + ec.message());
   std::unique_ptr<sim::Env> env = sim::make_env(r.config.env_id, r.config.env_args);
   agents::Learner* learner = &r.learner;
-  const render::PolicyFn policy = [learner](const sim::Env& e, int* actions) {
-    learner->act_eval(e.obs_all(), 1, actions, /*greedy=*/true);
+  const render::PolicyFn policy = [learner](const sim::Env& e, sim::ActionBuffer& actions) {
+    train::act_eval(*learner, e.obs_all(), 1, actions, /*greedy=*/true);
   };
   render::RecordOptions ro;
   ro.max_steps = r.config.time_limit;

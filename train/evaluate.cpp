@@ -8,21 +8,48 @@
 
 namespace seac::train {
 
+agents::LearnerShape learner_shape_for(const sim::Env& env, int num_envs, const std::string& what) {
+  const auto& as = env.action_space();
+  if (as.discrete() && as.dims() != 1)
+    throw std::runtime_error(what + ": the learners need one Discrete action or a Box per agent; this environment "
+                             "has " + std::to_string(as.dims()) + " discrete action components");
+  agents::LearnerShape shape;
+  shape.num_agents = env.num_agents();
+  shape.obs_size = env.obs_size();
+  shape.num_actions = as.discrete() ? as.n() : 0;
+  shape.action_dim = as.discrete() ? 0 : as.dims();
+  shape.num_envs = num_envs;
+  return shape;
+}
+
+std::string shape_text(const agents::LearnerShape& s) {
+  return std::to_string(s.num_agents) + " agents, " + std::to_string(s.obs_size) + " observation features, " +
+         (s.continuous() ? "Box(" + std::to_string(s.action_dim) + ")"
+                         : "Discrete(" + std::to_string(s.num_actions) + ")");
+}
+
 void check_env_fits(const sim::Env& env, const agents::LearnerShape& shape, const std::string& what) {
   const auto& as = env.action_space();
-  if (!as.discrete() || as.dims() != 1)
-    throw std::runtime_error(what + ": the learners need one Discrete action per agent; this environment has " +
-                             (as.discrete() ? std::to_string(as.dims()) + " action components"
-                                            : std::string("continuous actions")));
-  if (env.num_agents() != shape.num_agents)
-    throw std::runtime_error(what + ": environment has " + std::to_string(env.num_agents()) +
-                             " agents, the policy has " + std::to_string(shape.num_agents));
-  if (env.obs_size() != shape.obs_size)
-    throw std::runtime_error(what + ": environment observations have " + std::to_string(env.obs_size()) +
-                             " features, the policy expects " + std::to_string(shape.obs_size));
-  if (as.n() != shape.num_actions)
-    throw std::runtime_error(what + ": environment has " + std::to_string(as.n()) + " actions, the policy has " +
-                             std::to_string(shape.num_actions));
+  std::string env_text;
+  if (as.discrete() && as.dims() != 1) {
+    env_text = std::to_string(env.num_agents()) + " agents, " + std::to_string(env.obs_size()) +
+               " observation features, " + std::to_string(as.dims()) + " discrete action components";
+  } else {
+    const agents::LearnerShape mine = learner_shape_for(env, shape.num_envs, what);
+    if (mine.num_agents == shape.num_agents && mine.obs_size == shape.obs_size &&
+        mine.num_actions == shape.num_actions && mine.action_dim == shape.action_dim)
+      return;
+    env_text = shape_text(mine);
+  }
+  throw std::runtime_error(what + ": the policy (" + shape_text(shape) + ") does not fit the environment (" +
+                           env_text + ")");
+}
+
+void act_eval(agents::Learner& learner, const float* obs, int n, sim::ActionBuffer& actions, bool greedy) {
+  if (actions.is_float())
+    learner.act_eval(obs, n, actions.floats(), greedy);
+  else
+    learner.act_eval(obs, n, actions.ints(), greedy);
 }
 
 EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, int time_limit, int episodes,
@@ -42,7 +69,7 @@ EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, i
   r.totals.assign(static_cast<std::size_t>(episodes), 0.0);
   r.agent_means.assign(static_cast<std::size_t>(agents), 0.0);
   std::vector<std::uint8_t> done(static_cast<std::size_t>(episodes), 0);
-  std::vector<int> actions(static_cast<std::size_t>(episodes) * agents, 0);
+  sim::ActionBuffer actions(venv.action_space(), static_cast<std::size_t>(episodes) * agents);
   int remaining = episodes;
   double length_sum = 0;
   // Guard against an environment that never ends an episode (no time limit).
@@ -52,8 +79,8 @@ EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, i
     if (++steps > kMaxSteps)
       throw std::runtime_error("evaluation on " + spec.id + ": no episode end after " + std::to_string(kMaxSteps) +
                                " steps; set a time limit");
-    learner.act_eval(venv.obs(), episodes, actions.data(), greedy);
-    venv.step(actions.data());
+    act_eval(learner, venv.obs(), episodes, actions, greedy);
+    venv.step(actions);
     for (const auto& ep : venv.finished()) {
       const auto e = static_cast<std::size_t>(ep.env);
       if (done[e]) continue;  // a copy that already finished its episode keeps running, ignored

@@ -26,7 +26,16 @@ struct EvalResult {
 EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, int time_limit, int episodes,
                            bool greedy, std::uint64_t seed);
 
-// Throws std::runtime_error naming the first difference between `env` and `shape`.
+// The learner shape for `env`'s agents: a Categorical policy for one
+// Discrete action per agent, a Gaussian one for a Box. Throws
+// std::runtime_error (prefixed by `what`) for other action spaces.
+agents::LearnerShape learner_shape_for(const sim::Env& env, int num_envs, const std::string& what);
+// "3 agents, 16 observation features, Discrete(5)" (or "Box(2)").
+std::string shape_text(const agents::LearnerShape& shape);
+// Throws std::runtime_error, one line naming both shapes, unless the policy
+// `shape` fits `env` (agents, observation size, action kind and size).
 void check_env_fits(const sim::Env& env, const agents::LearnerShape& shape, const std::string& what);
+// act_eval into a buffer of the environment's kind (ints or floats).
+void act_eval(agents::Learner& learner, const float* obs, int n, sim::ActionBuffer& actions, bool greedy);
 
 }  // namespace seac::train

@@ -31,6 +31,7 @@ void MetricsWindow::clear() {
   iw_mean_sum = 0;
   iw_min = 0;
   iw_max = 0;
+  iw_frac_sum = 0;
 }
 
 void MetricsWindow::add_episode(const sim::EpisodeStats& ep) {
@@ -54,6 +55,7 @@ void MetricsWindow::add_update(const agents::UpdateStats& s) {
       loss_sum[k][static_cast<std::size_t>(a)] += v[static_cast<std::size_t>(a)];
   }
   iw_mean_sum += s.importance_weight_mean;
+  iw_frac_sum += s.importance_weight_frac_above_10;
   if (updates == 0) {
     iw_min = s.importance_weight_min;
     iw_max = s.importance_weight_max;
@@ -67,7 +69,8 @@ void MetricsWindow::add_update(const agents::UpdateStats& s) {
 json MetricsWindow::to_json() const {
   return {{"num_agents", num_agents}, {"episodes", episodes}, {"return_sum", return_sum},
           {"agent_return_sum", agent_return_sum}, {"length_sum", length_sum}, {"updates", updates},
-          {"loss_sum", loss_sum}, {"iw_mean_sum", iw_mean_sum}, {"iw_min", iw_min}, {"iw_max", iw_max}};
+          {"loss_sum", loss_sum}, {"iw_mean_sum", iw_mean_sum}, {"iw_min", iw_min}, {"iw_max", iw_max},
+          {"iw_frac_sum", iw_frac_sum}};
 }
 
 void MetricsWindow::from_json(const json& j) {
@@ -92,6 +95,8 @@ void MetricsWindow::from_json(const json& j) {
     w.iw_mean_sum = j.at("iw_mean_sum").get<double>();
     w.iw_min = j.at("iw_min").get<double>();
     w.iw_max = j.at("iw_max").get<double>();
+    // absent in checkpoints written before the column existed
+    w.iw_frac_sum = j.contains("iw_frac_sum") ? j.at("iw_frac_sum").get<double>() : 0.0;
     if (w.agent_return_sum.size() != static_cast<std::size_t>(num_agents) || w.loss_sum.size() != loss_names().size())
       throw std::runtime_error("metrics window: wrong sizes");
     for (const auto& v : w.loss_sum)
@@ -113,6 +118,7 @@ std::vector<std::string> metrics_columns(int n) {
   c.push_back("importance_weight/mean");
   c.push_back("importance_weight/min");
   c.push_back("importance_weight/max");
+  c.push_back("importance_weight/frac_above_10");
   c.push_back("timesteps_per_second");
   return c;
 }
@@ -141,6 +147,7 @@ std::vector<std::pair<std::string, std::optional<double>>> metrics_values(const 
   v.push_back(ups ? opt(w.iw_mean_sum / nu) : std::nullopt);
   v.push_back(ups ? opt(w.iw_min) : std::nullopt);
   v.push_back(ups ? opt(w.iw_max) : std::nullopt);
+  v.push_back(ups ? opt(w.iw_frac_sum / nu) : std::nullopt);
   v.emplace_back(row.timesteps_per_second);
   std::vector<std::pair<std::string, opt>> out;
   out.reserve(cols.size());

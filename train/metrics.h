@@ -10,6 +10,8 @@
 //   agent<i>/{policy_loss, value_loss, entropy, seac_policy_loss, seac_value_loss, grad_norm}
 //                                           means over the updates since the last row
 //   importance_weight/{mean, min, max}      mean of per-update means, min of mins, max of maxes
+//   importance_weight/frac_above_10         share of the weights above 10 (before any is_clip),
+//                                           mean over the updates (equal sample counts)
 //   timesteps_per_second                    WALL CLOCK: throughput since the previous row; the
 //                                           only column that differs between runs of one seed
 // Empty fields mean "no value" (e.g. no episode finished since the last row).
@@ -44,7 +46,7 @@ struct MetricsWindow {
   double length_sum = 0;
   std::int64_t updates = 0;
   std::vector<std::vector<double>> loss_sum;  // [loss][agent]
-  double iw_mean_sum = 0, iw_min = 0, iw_max = 0;
+  double iw_mean_sum = 0, iw_min = 0, iw_max = 0, iw_frac_sum = 0;
 
   nlohmann::json to_json() const;
   void from_json(const nlohmann::json& j);  // throws std::runtime_error

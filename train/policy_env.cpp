@@ -4,6 +4,7 @@
 
 #include "agents/learner.h"
 #include "sim/registry.h"
+#include "train/evaluate.h"
 
 namespace seac::cli {
 
@@ -28,16 +29,11 @@ PolicyEnv make_policy_env(const std::string& command, const std::string& checkpo
 
   p.env = sim::make_env(p.env_id, args);
   if (p.loaded) {
-    const auto& shape = p.loaded->learner->shape();
-    const sim::Env& env = *p.env;
-    if (shape.num_agents != env.num_agents() || shape.obs_size != env.obs_size() ||
-        shape.num_actions != env.action_space().n() || env.action_space().dims() != 1)
-      throw std::runtime_error(command + ": checkpoint " + p.loaded->checkpoint + " (" +
-                               std::to_string(shape.num_agents) + " agents, obs " + std::to_string(shape.obs_size) +
-                               ", " + std::to_string(shape.num_actions) + " actions) does not fit " + p.env_id);
+    train::check_env_fits(*p.env, p.loaded->learner->shape(),
+                          command + ": checkpoint " + p.loaded->checkpoint + " on " + p.env_id);
     agents::Learner* learner = p.loaded->learner.get();
-    p.policy = [learner, greedy](const sim::Env& e, int* actions) {
-      learner->act_eval(e.obs_all(), 1, actions, greedy);
+    p.policy = [learner, greedy](const sim::Env& e, sim::ActionBuffer& actions) {
+      train::act_eval(*learner, e.obs_all(), 1, actions, greedy);
     };
   }
   return p;

@@ -112,20 +112,19 @@ Built build(const TrainConfig& cfg) {
   std::vector<std::unique_ptr<sim::Env>> envs;
   for (int i = 0; i < cfg.hp.num_processes; ++i) envs.push_back(sim::make_env(b.spec));
   const sim::Env& e0 = *envs[0];
-  agents::LearnerShape shape;
-  shape.num_agents = e0.num_agents();
-  shape.obs_size = e0.obs_size();
-  shape.num_actions = e0.action_space().discrete() ? e0.action_space().n() : 0;
-  shape.num_envs = cfg.hp.num_processes;
-  check_env_fits(e0, shape, cfg.env_id);
+  const agents::LearnerShape shape = learner_shape_for(e0, cfg.hp.num_processes, cfg.env_id);
   b.venv = std::make_unique<sim::VectorEnv>(std::move(envs), cfg.time_limit);
   b.learner = agents::Learner::create(cfg.hp, shape, cfg.seed);
   return b;
 }
 
+// action_dim only for continuous learners, so that discrete checkpoints
+// written before continuous control existed keep their shape.
 json shape_json(const agents::LearnerShape& s) {
-  return {{"num_agents", s.num_agents}, {"obs_size", s.obs_size}, {"num_actions", s.num_actions},
-          {"num_envs", s.num_envs}};
+  json j{{"num_agents", s.num_agents}, {"obs_size", s.obs_size}, {"num_actions", s.num_actions},
+         {"num_envs", s.num_envs}};
+  if (s.action_dim > 0) j["action_dim"] = s.action_dim;
+  return j;
 }
 
 // An integer field of trainer.json (get<T>() of an out-of-range float is
@@ -231,13 +230,17 @@ class Session {
     std::int64_t last_row_ts = updates_ * spu;
     sim::VectorEnv& venv = *b_.venv;
     agents::Learner& learner = *b_.learner;
-    std::vector<int> actions(static_cast<std::size_t>(venv.num_envs()) * venv.num_agents(), 0);
+    sim::ActionBuffer actions(venv.action_space(), static_cast<std::size_t>(venv.num_envs()) * venv.num_agents());
+    const bool box = actions.is_float();
     TrainSummary sum;
 
     while (updates_ < total) {
       for (int t = 0; t < cfg_.hp.num_steps; ++t) {
-        learner.act(actions.data());
-        venv.step(actions.data());
+        if (box)
+          learner.act(actions.floats());
+        else
+          learner.act(actions.ints());
+        venv.step(actions);
         learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated());
         for (const auto& ep : venv.finished()) window_.add_episode(ep);
       }
@@ -505,7 +508,15 @@ TrainSummary resume(const std::string& run_dir, std::optional<std::int64_t> step
   }
   const std::string ckpt = resolve_checkpoint(run_dir);
   const json t = read_checkpoint_json(ckpt);
-  if (!t.contains("config") || comparable(t["config"]) != comparable(cfg.to_json()))
+  // Both sides through TrainConfig, so that keys added since the checkpoint
+  // was written (with their defaults) do not count as a difference.
+  json stored;
+  try {
+    if (t.contains("config")) stored = TrainConfig::from_json(t["config"]).to_json();
+  } catch (const std::exception& e) {
+    throw std::runtime_error("checkpoint " + ckpt + "/trainer.json: config: " + e.what());
+  }
+  if (stored.is_null() || comparable(stored) != comparable(cfg.to_json()))
     throw std::runtime_error("checkpoint " + ckpt + " was written for another configuration than " + config_path);
   options.out_dir = run_dir;
   check_env_count(t, cfg, ckpt);
@@ -545,6 +556,7 @@ LoadedPolicy load_policy(const std::string& path, bool best) {
     shape.obs_size = int_at<int>(sh, "obs_size", p.checkpoint);
     shape.num_actions = int_at<int>(sh, "num_actions", p.checkpoint);
     shape.num_envs = int_at<int>(sh, "num_envs", p.checkpoint);
+    if (sh.contains("action_dim")) shape.action_dim = int_at<int>(sh, "action_dim", p.checkpoint);
     p.learner = agents::Learner::create(p.config.hp, shape, p.config.seed);
   } catch (const json::exception& e) {
     throw std::runtime_error(p.checkpoint + "/trainer.json: " + e.what());

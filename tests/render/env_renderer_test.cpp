@@ -30,12 +30,12 @@ TEST_CASE("predator-prey frames follow the simulation and leave it unchanged", "
   dump_frame(first, "predator_prey_top");
   auto policy = seac::render::random_policy(2);
   auto twin_policy = seac::render::random_policy(2);
-  std::vector<int> a(static_cast<std::size_t>(env->num_agents())), b(a.size());
+  seac::sim::ActionBuffer a(env->action_space(), static_cast<std::size_t>(env->num_agents())), b = a;
   for (int k = 0; k < 10; ++k) {
-    policy(*env, a.data());
-    twin_policy(*twin, b.data());
-    env->step(a.data());
-    twin->step(b.data());
+    policy(*env, a);
+    twin_policy(*twin, b);
+    env->step(a);
+    twin->step(b);
     r.render(*env, later);
   }
   CHECK(env->state() == twin->state());
@@ -67,6 +67,30 @@ TEST_CASE("a recorded predator-prey episode has a frame per step", "[render][muj
   fs::remove_all(dir);
 }
 
+TEST_CASE("a continuous world records with random Box actions", "[render][mujoco][record]") {
+  const fs::path dir = fs::temp_directory_path() / ("seac_mj_record_box_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  auto env = seac::sim::make_env("mj-predator-prey-v0", {"control=continuous"});
+  REQUIRE_FALSE(env->action_space().discrete());
+  seac::render::RecordOptions o;
+  o.render.width = 64;
+  o.render.height = 48;
+  o.seed = 2;
+  const std::string mp4 = (dir / "pp.mp4").string();
+  const auto res = seac::render::record_episode(*env, seac::render::random_policy(3), mp4, o);
+  CHECK(res.lengths[0] == 25);
+  CHECK(seac::render::probe_video(mp4).frames == 26);
+  // the random policy's floats are inside the Box
+  seac::sim::ActionBuffer a(env->action_space(), 3);
+  auto policy = seac::render::random_policy(9);
+  policy(*env, a);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    CHECK(a.floats()[i] >= -1.0f);
+    CHECK(a.floats()[i] <= 1.0f);
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("physics warehouse frames show requested shelves and leave the world unchanged", "[render][mujoco]") {
   auto env = seac::sim::make_env("mj-rware-tiny-2ag-v0");
   auto twin = seac::sim::make_env("mj-rware-tiny-2ag-v0");
@@ -80,13 +104,13 @@ TEST_CASE("physics warehouse frames show requested shelves and leave the world u
   seac::render::Image img;
   auto policy = seac::render::random_policy(4);
   auto twin_policy = seac::render::random_policy(4);
-  std::vector<int> a(static_cast<std::size_t>(env->num_agents())), b(a.size());
+  seac::sim::ActionBuffer a(env->action_space(), static_cast<std::size_t>(env->num_agents())), b = a;
   for (int k = 0; k < 3; ++k) {
     r.render(*env, img);
-    policy(*env, a.data());
-    twin_policy(*twin, b.data());
-    env->step(a.data());
-    twin->step(b.data());
+    policy(*env, a);
+    twin_policy(*twin, b);
+    env->step(a);
+    twin->step(b);
   }
   r.render(*env, img);
   dump_frame(img, "mj_rware_top");

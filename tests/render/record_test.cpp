@@ -80,14 +80,14 @@ TEST_CASE("rendering does not change the environment's trajectory", "[render][re
 
   // The same policy stream and resets without rendering.
   auto policy = seac::render::random_policy(9);
-  std::vector<int> actions(2);
+  seac::sim::ActionBuffer actions(plain.action_space(), 2);
   for (int ep = 0; ep < 3; ++ep) {
     if (ep == 0) plain.reset(4);
     else plain.reset();
     int steps = 0;
     do {
-      policy(plain, actions.data());
-      plain.step(actions.data());
+      policy(plain, actions);
+      plain.step(actions);
       ++steps;
     } while (!plain.done());
     CHECK(steps == res.lengths[static_cast<std::size_t>(ep)]);
@@ -138,9 +138,9 @@ TEST_CASE("record rejects bad requests before stepping and leaves no file", "[re
   o.episodes = 1;
   // A policy that fails mid-episode: the exception passes through, no video appears.
   int calls = 0;
-  seac::render::PolicyFn bad = [&calls](const seac::sim::Env&, int* a) {
+  seac::render::PolicyFn bad = [&calls](const seac::sim::Env&, seac::sim::ActionBuffer& a) {
     if (++calls == 3) throw std::runtime_error("policy broke");
-    a[0] = a[1] = 0;
+    a.ints()[0] = a.ints()[1] = 0;
   };
   CHECK_THROWS_WITH(seac::render::record_episodes(env, bad, mp4, o), Catch::Contains("policy broke"));
   CHECK_FALSE(fs::exists(mp4));

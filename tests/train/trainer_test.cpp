@@ -296,7 +296,8 @@ TEST_CASE("bad checkpoints are refused and leave the run untouched", "[train][tr
   SECTION("evaluating on an environment with another agent count") {
     LoadedPolicy p = load_policy(ckpt);
     CHECK_THROWS_WITH(evaluate_policy(*p.learner, seac::sim::parse_env_id("Foraging-8x8-3p-1f-v3"), 25, 2, false, 1),
-                      Catch::Contains("3 agents") && Catch::Contains("policy has 2"));
+                      Catch::Contains("the policy (2 agents, 9 observation features, Discrete(6))") &&
+                          Catch::Contains("the environment (3 agents, 12 observation features, Discrete(6))"));
     CHECK_THROWS_WITH(evaluate_policy(*p.learner, seac::sim::parse_env_id("Foraging-8x8-2p-2f-v3"), 25, 2, false, 1),
                       Catch::Contains("features"));
   }

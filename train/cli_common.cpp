@@ -10,7 +10,7 @@ std::vector<CLI::Option*> add_run_options(CLI::App& app, RunOptions& o) {
   std::string preset_list;
   for (const auto& p : train::presets()) preset_list += (preset_list.empty() ? "" : ", ") + p.name;
   std::vector<CLI::Option*> v;
-  auto* preset = app.add_option("--preset", o.preset, "one of the paper's tasks: " + preset_list);
+  auto* preset = app.add_option("--preset", o.preset, "a named task (the paper's, then continuous control): " + preset_list);
   auto* env = app.add_option("--env", o.env, "environment id (see `seac envs`), e.g. Foraging-8x8-2p-1f-v3");
   preset->excludes(env);
   v.push_back(preset);
@@ -53,11 +53,17 @@ train::TrainConfig make_config(const RunOptions& o, const std::string& default_s
     if (o.time_limit < 0) throw std::runtime_error("--time-limit: must be >= 0, got " + std::to_string(o.time_limit));
     c.time_limit = o.time_limit;
   }
+  std::vector<std::string> sets = o.sets;
   c.env_args = o.env_args;
+  if (!o.preset.empty()) {
+    const train::Preset& p = train::find_preset(o.preset);
+    c.env_args.insert(c.env_args.begin(), p.env_args.begin(), p.env_args.end());
+    sets.insert(sets.begin(), p.sets.begin(), p.sets.end());
+  }
   c.hp.algo = agents::parse_algo(o.algo);
   c.seed = o.seed;
   c.steps = train::parse_int_field("--steps", steps);
-  for (const auto& kv : o.sets) {
+  for (const auto& kv : sets) {
     const auto eq = kv.find('=');
     if (eq == std::string::npos || eq == 0)
       throw std::runtime_error("--set: expected key=value, got '" + kv + "'");

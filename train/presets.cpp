@@ -22,6 +22,16 @@ const std::vector<Preset>& presets() {
       {"rware-tiny-2ag", "rware-tiny-2ag-v2", 0, 80'000'000, "seac/configs/rware2.yaml"},
       {"rware-tiny-2ag-hard", "rware-tiny-2ag-hard-v2", 0, 120'000'000, "seac/configs/rware3.yaml"},
       {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml"},
+      // Continuous control (this project's tasks, no upstream config): the
+      // paper's hyperparameters (agents/hyperparams.h) with diagonal-Gaussian
+      // policies; the worlds end their own episodes (predator-prey's 25-step
+      // max_cycles is a truncation, rware's 500 steps a true end), so no
+      // wrapper. Budgets: 10M for predator-prey (measured curves in the
+      // README), 20M for the warehouse (issue 8's bound).
+      {"mj-pp-continuous", "mj-predator-prey-v0", 0, 10'000'000, "this project: continuous predator-prey",
+       {"control=continuous"}, {}},
+      {"mj-rware-tiny-2ag-continuous", "mj-rware-tiny-2ag-v0", 0, 20'000'000,
+       "this project: continuous physics warehouse", {"control=continuous"}, {}},
   };
   return list;
 }

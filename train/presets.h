@@ -1,7 +1,8 @@
-// The paper's tasks as named presets: environment id, time-limit wrapper and
-// step budget, taken from upstream uoe-agents/seac (seac/configs/*.yaml and
-// README), with the ids of the current upstream registrations (lbforaging v3,
-// rware v2).
+// Named tasks: the paper's (environment id, time-limit wrapper and step
+// budget, taken from upstream uoe-agents/seac, seac/configs/*.yaml and
+// README, with the ids of the current upstream registrations: lbforaging v3,
+// rware v2), and this project's continuous-control tasks on the MuJoCo
+// worlds (see the notes in presets.cpp).
 #pragma once
 
 #include <cstdint>
@@ -16,6 +17,8 @@ struct Preset {
   int time_limit = 0;       // steps of SEAC's TimeLimit wrapper (0: env's own end only)
   std::int64_t steps = 0;   // training budget in environment timesteps (all copies)
   std::string note;         // where the numbers come from
+  std::vector<std::string> env_args;  // environment overrides (before the user's --env-arg)
+  std::vector<std::string> sets;      // hyperparameters (before the user's --set)
 };
 
 const std::vector<Preset>& presets();

@@ -273,14 +273,15 @@ void MjPredatorPreyEnv::advance(const float* u) {
     double pen = border_penalty(pos(i, 0), arena_) + border_penalty(pos(i, 1), arena_);
     r[i] = static_cast<float>((caught_ ? 1.0 : 0.0) - config_.boundary_penalty * pen);
   }
-  const bool end = steps_ >= config_.max_cycles;
-  set_done(end);
-  set_truncated(end);
+  // max_cycles is a time limit (PettingZoo's truncation): the episode ends
+  // without a terminal state, so learners bootstrap it; done stays false.
+  set_done(false);
+  set_truncated(steps_ >= config_.max_cycles);
   write_observations();
 }
 
 void MjPredatorPreyEnv::step_discrete(const int* actions) {
-  if (done()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
+  if (truncated()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
   for (int i = 0; i < config_.n_predators; ++i) {
     const int a = actions[i];
     if (a < 0 || a >= adapter::kParticleActions)
@@ -292,7 +293,7 @@ void MjPredatorPreyEnv::step_discrete(const int* actions) {
 }
 
 void MjPredatorPreyEnv::step_box(const float* controls) {
-  if (done()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
+  if (truncated()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
   clip_to_box(controls, controls_.data());
   advance(controls_.data());
 }
@@ -404,7 +405,7 @@ void MjPredatorPreyEnv::set_state(const json& s) {
   steps_ = steps;
   caught_ = false;
   std::fill(rewards_mut(), rewards_mut() + num_agents(), 0.0f);
-  set_done(steps_ >= config_.max_cycles);
+  set_done(false);
   set_truncated(steps_ >= config_.max_cycles);
   write_observations();
 }

@@ -24,8 +24,9 @@
 //   step); minus, per predator, its own border penalty: for each coordinate
 //   with |x| > 1, min(exp(2|x| - 2), 10) (simple_tag's `bound` beyond the
 //   arena edge), times `boundary_penalty`.
-// - Episodes last `max_cycles` steps (25); the last step sets done and
-//   truncated (a time limit, as PettingZoo's max_cycles).
+// - Episodes last `max_cycles` steps (25); the last step sets truncated
+//   (a time limit, as PettingZoo's max_cycles, bootstrapped by the
+//   learners); done stays false, as in MPE.
 // - Observation of predator i (simple_tag's adversary observation): own
 //   velocity (2), own position (2), obstacle positions relative to it (2 per
 //   obstacle), other agents' positions relative to it (other predators in

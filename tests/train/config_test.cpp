@@ -13,7 +13,7 @@
 using namespace seac::train;
 
 TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config]") {
-  REQUIRE(presets().size() == 9);  // the nine reference configs (foraging1-5, rware1-4)
+  REQUIRE(presets().size() == 11);  // the nine reference configs (foraging1-5, rware1-4), then two continuous
   const Preset& p = find_preset("lbf-10x10-3p-3f");
   CHECK(p.env_id == "Foraging-10x10-3p-3f-v3");
   CHECK(p.time_limit == 25);
@@ -25,6 +25,13 @@ TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config
     const auto spec = seac::sim::parse_env_id(q.env_id);
     if (spec.family == "rware") CHECK(spec.params["max_steps"] == 500);
     if (spec.family == "lbf") CHECK(spec.params["max_episode_steps"] == 50);
+  }
+  for (const char* name : {"mj-pp-continuous", "mj-rware-tiny-2ag-continuous"}) {
+    INFO(name);
+    const Preset& c = find_preset(name);
+    CHECK(c.env_args == std::vector<std::string>{"control=continuous"});
+    auto env = seac::sim::make_env(c.env_id, c.env_args);
+    CHECK_FALSE(env->action_space().discrete());
   }
   CHECK_THROWS_WITH(find_preset("lbf-10x10"), Catch::Contains("unknown preset 'lbf-10x10'") &&
                                                   Catch::Contains("rware-tiny-4ag"));

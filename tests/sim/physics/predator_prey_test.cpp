@@ -136,11 +136,11 @@ TEST_CASE("predator-prey: episodes end after max_cycles as a time limit", "[phys
   int a[3] = {1, 2, 3};
   for (int t = 0; t < 24; ++t) {
     env.step(a);
-    REQUIRE_FALSE(env.done());
+    REQUIRE_FALSE(env.truncated());
   }
   env.step(a);
-  CHECK(env.done());
   CHECK(env.truncated());
+  CHECK_FALSE(env.done());  // no terminal state: the learners bootstrap the end
   CHECK_THROWS_AS(env.step(a), Error);
 }
 
@@ -256,7 +256,7 @@ TEST_CASE("predator-prey: a simulated minute of random actions without MuJoCo wa
   env.reset(21);
   seac::sim::Rng r(21);
   for (int t = 0; t < 600; ++t) {  // 600 x 0.1 s
-    if (env.done()) {
+    if (env.truncated()) {
       REQUIRE(warning_count(env.data()) == 0);
       env.reset();
     }

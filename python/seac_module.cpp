@@ -96,6 +96,30 @@ const int* discrete_actions(const py::array& a, const std::vector<py::ssize_t>& 
   return data;
 }
 
+// Checks the dtype and shape of a float action array against `shape` ([..,
+// agents, dims]; [.., agents] is accepted for one-dimensional Boxes) and
+// returns it as float32 (no copy when it already is C-contiguous float32).
+// Values outside the Box are clipped by the world; NaN raises there.
+const float* float_actions(const py::array& a, const std::vector<py::ssize_t>& shape, std::vector<float>& out,
+                           const char* what) {
+  if (a.dtype().kind() != 'f')
+    throw TypeErrorMsg(std::string(what) + ": this environment takes float actions (control=continuous); got dtype " +
+                       std::string(py::str(a.dtype())));
+  std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
+  std::vector<py::ssize_t> want = shape;
+  if (want.back() == 1 && got.size() + 1 == want.size()) want.pop_back();
+  if (got != want) {
+    std::string g, w;
+    for (auto x : got) g += (g.empty() ? "" : ", ") + std::to_string(x);
+    for (auto x : want) w += (w.empty() ? "" : ", ") + std::to_string(x);
+    throw std::runtime_error(std::string(what) + ": shape (" + g + ") does not match (" + w + ")");
+  }
+  if (py::isinstance<py::array_t<float, py::array::c_style>>(a)) return static_cast<const float*>(a.data());
+  py::array_t<float, py::array::c_style | py::array::forcecast> f(a);
+  out.assign(f.data(), f.data() + f.size());
+  return out.data();
+}
+
 class EnvCore {
  public:
   EnvCore(const std::string& id, const std::vector<std::string>& args)
@@ -114,14 +138,7 @@ class EnvCore {
   void step(const py::array& actions) {
     const auto& as = env_->action_space();
     if (!as.discrete()) {
-      if (actions.dtype().kind() != 'f')
-        throw TypeErrorMsg("actions: this environment takes float actions; got dtype " +
-                           std::string(py::str(actions.dtype())));
-      py::array_t<float, py::array::c_style | py::array::forcecast> f(actions);
-      if (f.size() != static_cast<py::ssize_t>(env_->num_agents()) * as.dims())
-        throw std::runtime_error("actions: " + std::to_string(f.size()) + " values, this environment takes " +
-                                 std::to_string(env_->num_agents() * as.dims()));
-      env_->step(f.data());
+      env_->step(float_actions(actions, {env_->num_agents(), as.dims()}, fbuf_, "actions"));
       return;
     }
     const int* data = discrete_actions(actions, {env_->num_agents(), as.dims()}, as.nvec, buf_, "actions");
@@ -172,6 +189,7 @@ class EnvCore {
   sim::EnvSpec spec_;
   std::unique_ptr<sim::Env> env_;
   std::vector<int> buf_;
+  std::vector<float> fbuf_;
   std::unique_ptr<render::EnvRenderer> renderer_;
   int render_width_ = 0, render_height_ = 0;
   std::string render_camera_;
@@ -188,8 +206,6 @@ class VectorCore {
     envs.reserve(static_cast<std::size_t>(num_envs));
     for (int i = 0; i < num_envs; ++i) envs.push_back(sim::make_env(spec_));
     venv_ = std::make_unique<sim::VectorEnv>(std::move(envs), time_limit);
-    if (!venv_->action_space().discrete())
-      throw std::runtime_error(id + ": vector environments take discrete actions; this world's are continuous");
     terminated_.assign(static_cast<std::size_t>(num_envs), 0);
     shape_ = {num_envs, venv_->num_agents(), venv_->action_space().dims()};
   }
@@ -203,7 +219,10 @@ class VectorCore {
   }
 
   void step(const py::array& actions) {
-    const int* data = discrete_actions(actions, shape_, venv_->action_space().nvec, buf_, "actions");
+    const auto& as = venv_->action_space();
+    const sim::Actions data = as.discrete()
+                                  ? sim::Actions(discrete_actions(actions, shape_, as.nvec, buf_, "actions"))
+                                  : sim::Actions(float_actions(actions, shape_, fbuf_, "actions"));
     {
       py::gil_scoped_release release;
       venv_->step(data);
@@ -245,6 +264,7 @@ class VectorCore {
   std::vector<std::uint8_t> terminated_;
   std::vector<py::ssize_t> shape_;
   std::vector<int> buf_;
+  std::vector<float> fbuf_;
 };
 
 class PolicyCore {
@@ -265,18 +285,32 @@ class PolicyCore {
     return o;
   }
 
-  py::array_t<std::int32_t> act(const py::array& obs, bool greedy) {
+  // Discrete: int32 [n, agents]; continuous: float32 [n, agents, action_dim]
+  // (unclipped Gaussian samples, or the means when greedy).
+  py::array act(const py::array& obs, bool greedy) {
     auto o = check_obs(obs);
     const int n = static_cast<int>(o.shape(0));
+    if (shape().continuous()) {
+      py::array_t<float> a({n, shape().num_agents, shape().action_dim});
+      p_.learner->act_eval(o.data(), n, a.mutable_data(), greedy);
+      return std::move(a);
+    }
     py::array_t<std::int32_t> a({n, shape().num_agents});
     p_.learner->act_eval(o.data(), n, a.mutable_data(), greedy);
+    return std::move(a);
+  }
+
+  // Continuous: the log standard deviations [agents, action_dim].
+  py::array_t<float> log_std() const {
+    py::array_t<float> a({shape().num_agents, shape().action_dim});
+    p_.learner->log_std(a.mutable_data());
     return a;
   }
 
   py::tuple forward(const py::array& obs) {
     auto o = check_obs(obs);
     const int n = static_cast<int>(o.shape(0));
-    py::array_t<float> logits({n, shape().num_agents, shape().num_actions});
+    py::array_t<float> logits({n, shape().num_agents, shape().head()});
     py::array_t<float> values({n, shape().num_agents});
     p_.learner->forward_eval(o.data(), n, logits.mutable_data(), values.mutable_data());
     return py::make_tuple(logits, values);
@@ -367,6 +401,8 @@ PYBIND11_MODULE(_seac, m) {
       .def_property_readonly("num_agents", [](const PolicyCore& p) { return p.shape().num_agents; })
       .def_property_readonly("obs_size", [](const PolicyCore& p) { return p.shape().obs_size; })
       .def_property_readonly("num_actions", [](const PolicyCore& p) { return p.shape().num_actions; })
+      .def_property_readonly("action_dim", [](const PolicyCore& p) { return p.shape().action_dim; })
+      .def("log_std", &PolicyCore::log_std)
       .def_property_readonly("checkpoint", [](const PolicyCore& p) { return p.loaded().checkpoint; })
       .def_property_readonly("timesteps", [](const PolicyCore& p) { return p.loaded().timesteps; })
       .def_property_readonly("config", [](const PolicyCore& p) { return p.loaded().config.to_json().dump(); })

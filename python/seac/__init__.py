@@ -195,7 +195,10 @@ class VectorEnv:
     of the latest step; copy it (``obs.copy()``) to keep a step's values.
     ``step`` takes ``[env, agent]`` (or ``[env, agent, dims]`` for
     MultiDiscrete) integer actions, used without a copy when they are
-    C-contiguous int32, and releases the GIL while the copies step.
+    C-contiguous int32, or, for a world made with ``control="continuous"``,
+    ``[env, agent, dims]`` float actions (used without a copy when
+    C-contiguous float32; outside the Box they are clipped, NaN raises), and
+    releases the GIL while the copies step.
     """
 
     def __init__(self, env_id, num_envs=1, seed=0, time_limit=None, **params):
@@ -235,7 +238,12 @@ class VectorEnv:
         return self._core.finished()
 
     def sample_actions(self):
-        """Uniform random int32 actions ``[env, agent(, dims)]`` (numpy generator seeded with ``seed``)."""
+        """Uniform random actions (numpy generator seeded with ``seed``): int32 ``[env, agent(, dims)]``,
+        or float32 ``[env, agent, dims]`` uniform in the Box."""
+        if len(self._nvec) == 0:
+            sp = self.single_action_space
+            return self._rng.uniform(sp.low, sp.high, size=(self.num_envs, self.num_agents) + sp.shape).astype(
+                np.float32)
         shape = (self.num_envs, self.num_agents) + ((len(self._nvec),) if len(self._nvec) > 1 else ())
         high = self._nvec if len(self._nvec) > 1 else int(self._nvec[0])
         return self._rng.integers(0, high, size=shape, dtype=np.int32)
@@ -255,7 +263,9 @@ class Policy:
     """A trained learner from a run directory or checkpoint.
 
     ``act(obs)`` takes ``[agent, feature]`` or ``[n, agent, feature]``
-    observations and returns int32 actions ``[agent]`` or ``[n, agent]``,
+    observations and returns int32 actions ``[agent]`` or ``[n, agent]``
+    (continuous policies: float32 ``[agent, action_dim]`` or ``[n, agent,
+    action_dim]``, unclipped Gaussian samples or, greedy, the means),
     sampled (default) or greedy. Sampling draws from the evaluation generator
     that ``seed(s)`` sets, as ``seac eval --seed s`` does: with the same seed
     and observations the actions are the same as ``seac eval``'s.
@@ -266,6 +276,8 @@ class Policy:
         self.num_agents = self._core.num_agents
         self.obs_size = self._core.obs_size
         self.num_actions = self._core.num_actions
+        self.action_dim = self._core.action_dim
+        self.continuous = self.action_dim > 0
         self.checkpoint = self._core.checkpoint
         self.timesteps = self._core.timesteps
         self.config = json.loads(self._core.config)
@@ -280,8 +292,13 @@ class Policy:
         return self._core.act(obs, greedy)
 
     def forward(self, obs):
-        """(logits ``[n, agent, actions]``, values ``[n, agent]``) of ``[n, agent, feature]`` observations."""
+        """(logits ``[n, agent, actions]`` or, continuous, Gaussian means ``[n, agent, action_dim]``,
+        values ``[n, agent]``) of ``[n, agent, feature]`` observations."""
         return self._core.forward(np.asarray(obs))
+
+    def log_std(self):
+        """Continuous policies: the log standard deviations ``[agent, action_dim]``."""
+        return self._core.log_std()
 
     def make_vector(self, num_envs, seed=0):
         """A VectorEnv of the environment and time limit the policy was trained with."""

@@ -79,3 +79,31 @@ def test_torchscript_export_matches_the_cpp_learner(run_dir, tmp_path):
     seac.export(run_dir, tmp_path / "again.pt")
     again = torch.jit.load(str(tmp_path / "again.pt"))
     np.testing.assert_array_equal(again(torch.from_numpy(obs))[0].detach().numpy(), t_logits.detach().numpy())
+
+
+def test_continuous_policy_acts_as_seac_eval(tmp_path):
+    run = seac.train(tmp_path / "pp", preset="mj-pp-continuous", steps=2000, seed=5,
+                     sets={"eval_interval": 1000, "eval_episodes": 2})
+    episodes, seed = 4, 777
+    cli = subprocess.run([seac.SEAC_BINARY, "eval", str(run), "--episodes", str(episodes), "--seed", str(seed),
+                          "--json"], capture_output=True, text=True, check=True)
+    want = json.loads(cli.stdout)
+    policy = seac.load_policy(run)
+    assert policy.continuous and policy.action_dim == 2 and policy.num_actions == 0
+    assert policy.log_std().shape == (3, 2)
+    venv = policy.make_vector(episodes, seed=seed)
+    policy.seed(seed)
+    totals = [None] * episodes
+    running = np.zeros(episodes)
+    while any(t is None for t in totals):
+        actions = policy.act(venv.obs)  # [n, agent, 2] float32, unclipped
+        assert actions.dtype == np.float32 and actions.shape == (episodes, 3, 2)
+        _, rewards, terminated, truncated, _ = venv.step(actions)
+        running += rewards.sum(axis=1)
+        for i in np.flatnonzero(terminated | truncated):
+            if totals[i] is None:
+                totals[i] = running[i]
+            running[i] = 0
+    assert np.mean(totals) == pytest.approx(want["mean"], abs=1e-6)
+    means, _ = policy.forward(venv.obs[:1])
+    np.testing.assert_array_equal(policy.act(venv.obs[0], greedy=True), means[0])

@@ -121,3 +121,34 @@ def test_bench_script_prints_a_figure_per_task(capsys):
     assert len(lines) == 3
     for line, (env_id, _, _) in zip(lines[1:], bench.TASKS):
         assert line.startswith(env_id) and float(line.split()[1].rstrip("M")) > 0
+
+
+def test_continuous_worlds_take_float_actions():
+    # control=continuous: a Box action space, float32 actions without a copy,
+    # clipped to the Box, NaN refused naming agent and component.
+    env = seac.make("mj-predator-prey-v0", control="continuous")
+    box = env.action_space[0]
+    assert box.shape == (2,) and np.all(box.low == -1) and np.all(box.high == 1)
+    env.reset(seed=3)
+    env.step(np.zeros((3, 2), dtype=np.float32))
+    with pytest.raises(TypeError, match="float actions"):
+        env.step(np.zeros((3, 2), dtype=np.int32))
+    with pytest.raises(ValueError, match="control 1 of agent 2 is NaN"):
+        env.step(np.array([[0, 0], [0, 0], [0, np.nan]], dtype=np.float32))
+
+    venv = seac.vector("mj-predator-prey-v0", num_envs=3, seed=4, control="continuous")
+    twin = seac.vector("mj-predator-prey-v0", num_envs=3, seed=4, control="continuous")
+    for _ in range(30):
+        a = venv.sample_actions()
+        assert a.dtype == np.float32 and a.shape == (3, 3, 2)
+        assert np.all(a >= -1) and np.all(a <= 1)
+        venv.step(a)
+    obs0 = venv.obs.copy()
+    venv.reset(seed=4)
+    twin.reset(seed=4)
+    venv.step(np.full((3, 3, 2), 5.0, dtype=np.float32))  # outside the Box: clipped to 1
+    twin.step(np.ones((3, 3, 2), dtype=np.float32))
+    assert np.array_equal(venv.obs, twin.obs)
+    assert obs0.shape == (3, 3, 16)
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros((3, 3), dtype=np.float32))

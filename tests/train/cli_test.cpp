@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -197,4 +198,53 @@ TEST_CASE("seac train refuses --set algo (the algorithm is --algo)", "[train][cl
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("--algo"));
   CHECK_FALSE(fs::exists(dir / "run"));
+}
+
+TEST_CASE("continuous control end to end: train, resume, eval, eval on another world, render, video, bench",
+          "[train][cli][continuous]") {
+  TempDir dir;
+  const std::string base = " --preset mj-pp-continuous --seed 2 --set log_interval=400 --set eval_interval=2000"
+                           " --set eval_episodes=2 --set save_interval=1000 --quiet";
+  const std::string full = dir / "full", part = dir / "part";
+  REQUIRE(run_seac(dir, "train" + base + " --steps 4000 --video-every 4000 --out '" + full + "'").code == 0);
+  CHECK(fs::exists(full + "/videos/step-4000.mp4"));
+  // A resumed run equals the uninterrupted one.
+  REQUIRE(run_seac(dir, "train" + base + " --steps 2000 --out '" + part + "'").code == 0);
+  REQUIRE(run_seac(dir, "train --resume '" + part + "' --steps 4000 --quiet").code == 0);
+  CHECK(seac::train::test::metrics_without_wall_clock(part + "/metrics.csv") ==
+        seac::train::test::metrics_without_wall_clock(full + "/metrics.csv"));
+  const auto table = seac::train::read_metrics_csv(full + "/metrics.csv");
+  CHECK(table.column("importance_weight/frac_above_10") >= 0);
+
+  Result r = run_seac(dir, "eval '" + full + "' --episodes 4 --json");
+  REQUIRE(r.code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["episodes"] == 4);
+  CHECK(j["mean_length"] == 25);
+  const Result again = run_seac(dir, "eval '" + full + "' --episodes 4 --json");
+  CHECK(nlohmann::json::parse(again.out)["mean"] == j["mean"]);
+
+  // The same world in discrete mode does not fit: one line naming both shapes.
+  r = run_seac(dir, "eval '" + full + "' --env mj-predator-prey-v0 --episodes 2");
+  CHECK(r.code != 0);
+  CHECK_THAT(r.err, Catch::Contains("the policy (3 agents, 16 observation features, Box(2))") &&
+                        Catch::Contains("the environment (3 agents, 16 observation features, Discrete(5))"));
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  // A discrete policy's checkpoint does not load into the continuous world either.
+  const std::string disc = dir / "disc";
+  REQUIRE(run_seac(dir, "train --env mj-predator-prey-v0 --steps 400 --set eval_episodes=0 --quiet --out '" +
+                            disc + "'").code == 0);
+  r = run_seac(dir, "eval '" + disc + "' --env mj-predator-prey-v0 --env-arg control=continuous --episodes 2");
+  CHECK(r.code != 0);
+  CHECK_THAT(r.err, Catch::Contains("Discrete(5))") && Catch::Contains("Box(2))"));
+
+  r = run_seac(dir, "render --checkpoint '" + full + "' --episodes 1 --width 64 --height 48 --out '" +
+                        (dir / "pp.mp4") + "'");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(fs::file_size(dir / "pp.mp4") > 1000);
+
+  r = run_seac(dir, "bench train --preset mj-pp-continuous --steps 400 --json");
+  REQUIRE(r.code == 0);
+  CHECK(nlohmann::json::parse(r.out)["timesteps"] == 400);
 }

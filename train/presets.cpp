@@ -24,14 +24,23 @@ const std::vector<Preset>& presets() {
       {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml"},
       // Continuous control (this project's tasks, no upstream config): the
       // paper's hyperparameters (agents/hyperparams.h) with diagonal-Gaussian
-      // policies; the worlds end their own episodes (predator-prey's 25-step
-      // max_cycles is a truncation, rware's 500 steps a true end), so no
-      // wrapper. Budgets: 10M for predator-prey (measured curves in the
-      // README), 20M for the warehouse (issue 8's bound).
+      // policies, except entropy_coef 0. Actions are clipped to the Box, so a
+      // standard deviation beyond the Box costs the policy nothing, and Adam
+      // turns any entropy bonus into a steady climb of log std: measured on
+      // mj-pp-continuous (SEAC, seed 0), entropy_coef 0.01 took the
+      // per-agent entropy from 2.8 to 23 (log std ~10) in 10M timesteps and
+      // 0.001 from 2.8 to 6.1 in 1.6M, with random saturated actions that
+      // leave the arena; 0 lets it fall slowly (2.8 to 2.4 in 1.6M). The
+      // common continuous-control choice is the same (SB3's A2C/PPO and
+      // CleanRL's MuJoCo PPO use 0). The worlds end their own episodes
+      // (predator-prey's 25-step max_cycles is a truncation, rware's 500
+      // steps a true end), so no wrapper. Budgets: 10M for predator-prey
+      // (measured curves in the README), 20M for the warehouse (issue 8's
+      // bound).
       {"mj-pp-continuous", "mj-predator-prey-v0", 0, 10'000'000, "this project: continuous predator-prey",
-       {"control=continuous"}, {}},
+       {"control=continuous"}, {"entropy_coef=0"}},
       {"mj-rware-tiny-2ag-continuous", "mj-rware-tiny-2ag-v0", 0, 20'000'000,
-       "this project: continuous physics warehouse", {"control=continuous"}, {}},
+       "this project: continuous physics warehouse", {"control=continuous"}, {"entropy_coef=0"}},
   };
   return list;
 }

@@ -208,6 +208,10 @@ TEST_CASE("continuous control end to end: train, resume, eval, eval on another w
   const std::string full = dir / "full", part = dir / "part";
   REQUIRE(run_seac(dir, "train" + base + " --steps 4000 --video-every 4000 --out '" + full + "'").code == 0);
   CHECK(fs::exists(full + "/videos/step-4000.mp4"));
+  const auto cfg = nlohmann::json::parse(slurp(full + "/config.json"));
+  INFO(cfg.dump());
+  CHECK(cfg.dump().find("\"entropy_coef\":0.0") != std::string::npos);  // the preset's setting
+  CHECK(cfg.dump().find("control=continuous") != std::string::npos);
   // A resumed run equals the uninterrupted one.
   REQUIRE(run_seac(dir, "train" + base + " --steps 2000 --out '" + part + "'").code == 0);
   REQUIRE(run_seac(dir, "train --resume '" + part + "' --steps 4000 --quiet").code == 0);

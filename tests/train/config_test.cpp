@@ -30,6 +30,7 @@ TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config
     INFO(name);
     const Preset& c = find_preset(name);
     CHECK(c.env_args == std::vector<std::string>{"control=continuous"});
+    CHECK(c.sets == std::vector<std::string>{"entropy_coef=0"});
     auto env = seac::sim::make_env(c.env_id, c.env_args);
     CHECK_FALSE(env->action_space().discrete());
   }

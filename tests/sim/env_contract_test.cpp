@@ -7,7 +7,9 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdlib>
+#include <memory>
 #include <new>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -71,47 +73,72 @@ namespace {
 
 using seac::sim::Env;
 
-std::vector<std::string> contract_ids() {
-  std::vector<std::string> ids;
+// An id and its overrides ("control=continuous"), shown as "id k=v".
+struct Case {
+  std::string id;
+  std::vector<std::string> args;
+  std::string name() const {
+    std::string n = id;
+    for (const auto& a : args) n += " " + a;
+    return n;
+  }
+  std::unique_ptr<Env> make() const { return seac::sim::make_env(id, args); }
+};
+
+std::vector<Case> contract_cases() {
+  std::vector<Case> cases;
   for (const auto& f : seac::sim::env_families())
     if (f.family == "lbf" || f.family == "rware")
-      for (const auto& id : f.examples) ids.push_back(id);
-  // Variants the examples do not cover, and the physics worlds.
-  ids.push_back("Foraging-grid-3s-9x9-3p-3f-coop-v3");
-  ids.push_back("rware-imgdict-Nd-tiny-3ag-v2");
-  ids.push_back("mj-predator-prey-v0");
-  ids.push_back("mj-rware-tiny-2ag-v0");
-  ids.push_back("mpe-simple-tag-v0");
-  return ids;
+      for (const auto& id : f.examples) cases.push_back({id, {}});
+  // Variants the examples do not cover, and the physics worlds in both control modes.
+  cases.push_back({"Foraging-grid-3s-9x9-3p-3f-coop-v3", {}});
+  cases.push_back({"rware-imgdict-Nd-tiny-3ag-v2", {}});
+  cases.push_back({"mj-predator-prey-v0", {}});
+  cases.push_back({"mj-predator-prey-v0", {"control=continuous"}});
+  cases.push_back({"mj-rware-tiny-2ag-v0", {}});
+  cases.push_back({"mj-rware-tiny-2ag-v0", {"control=continuous"}});
+  cases.push_back({"mpe-simple-tag-v0", {}});
+  return cases;
 }
 
 // Physics worlds step in hundreds of microseconds: fewer steps for them.
-int steps_for(const std::string& id, int grid_steps) {
-  return id.rfind("mj-", 0) == 0 ? grid_steps / 10 : grid_steps;
+int steps_for(const Case& c, int grid_steps) {
+  return c.id.rfind("mj-", 0) == 0 ? grid_steps / 10 : grid_steps;
 }
 
-void random_actions(seac::sim::Rng& rng, const Env& env, std::vector<int>& out) {
+// Uniform random actions of the world's kind; Box actions reach 20% beyond
+// the bounds on either side, so clipping is exercised too.
+void random_actions(seac::sim::Rng& rng, const Env& env, seac::sim::ActionBuffer& out) {
   const auto& space = env.action_space();
   const int dims = space.dims();
-  out.resize(static_cast<std::size_t>(env.num_agents() * dims));
+  if (out.size() != static_cast<std::size_t>(env.num_agents() * dims))
+    out.resize(space, static_cast<std::size_t>(env.num_agents()));
   for (int a = 0; a < env.num_agents(); ++a)
-    for (int d = 0; d < dims; ++d)
-      out[static_cast<std::size_t>(a * dims + d)] =
-          static_cast<int>(rng.below(static_cast<std::uint64_t>(space.nvec[static_cast<std::size_t>(d)])));
+    for (int d = 0; d < dims; ++d) {
+      const auto k = static_cast<std::size_t>(d);
+      if (out.is_float()) {
+        const double w = space.high[k] - space.low[k];
+        out.floats()[a * dims + d] = static_cast<float>(space.low[k] - 0.2 * w + 1.4 * w * rng.uniform());
+      } else {
+        out.ints()[a * dims + d] = static_cast<int>(rng.below(static_cast<std::uint64_t>(space.nvec[k])));
+      }
+    }
 }
+
+bool ended(const Env& env) { return env.done() || env.truncated(); }
 
 // Runs `steps` random steps (auto reset) and returns everything observed.
 std::vector<float> trajectory(Env& env, std::uint64_t seed, int steps) {
   seac::sim::Rng rng(seed * 7 + 1);
-  std::vector<int> actions;
+  seac::sim::ActionBuffer actions;
   std::vector<float> out;
   env.reset(seed);
   for (int t = 0; t < steps; ++t) {
     random_actions(rng, env, actions);
-    env.step(actions.data());
+    env.step(actions);
     out.insert(out.end(), env.obs_all(), env.obs_all() + env.num_agents() * env.obs_size());
     out.insert(out.end(), env.rewards(), env.rewards() + env.num_agents());
-    if (env.done()) env.reset();
+    if (ended(env)) env.reset();
   }
   return out;
 }
@@ -119,64 +146,65 @@ std::vector<float> trajectory(Env& env, std::uint64_t seed, int steps) {
 }  // namespace
 
 TEST_CASE("same seed, same trajectory; different seeds differ", "[env]") {
-  for (const auto& id : contract_ids()) {
-    INFO(id);
-    auto a = seac::sim::make_env(id);
-    auto b = seac::sim::make_env(id);
-    const int n = steps_for(id, 300);
+  for (const auto& c : contract_cases()) {
+    INFO(c.name());
+    auto a = c.make();
+    auto b = c.make();
+    const int n = steps_for(c, 300);
     CHECK(trajectory(*a, 11, n) == trajectory(*b, 11, n));
     CHECK(trajectory(*a, 11, n) != trajectory(*b, 12, n));
   }
 }
 
 TEST_CASE("observations stay inside the declared bounds", "[env]") {
-  for (const auto& id : contract_ids()) {
-    INFO(id);
-    auto env = seac::sim::make_env(id);
+  for (const auto& c : contract_cases()) {
+    INFO(c.name());
+    auto env = c.make();
     const auto& box = env->observation_space();
     REQUIRE(box.size() == env->obs_size());
     seac::sim::Rng rng(5);
-    std::vector<int> actions;
+    seac::sim::ActionBuffer actions;
     env->reset(3);
     int violations = 0;
-    for (int t = 0; t < steps_for(id, 5000); ++t) {
+    for (int t = 0; t < steps_for(c, 5000); ++t) {
       random_actions(rng, *env, actions);
-      env->step(actions.data());
+      env->step(actions);
       for (int i = 0; i < env->num_agents(); ++i)
         for (int k = 0; k < env->obs_size(); ++k) {
           const float v = env->obs(i)[k];
           if (!(v >= box.low[static_cast<std::size_t>(k)] && v <= box.high[static_cast<std::size_t>(k)])) ++violations;
         }
-      if (env->done()) env->reset();
+      if (ended(*env)) env->reset();
     }
     CHECK(violations == 0);
   }
 }
 
 TEST_CASE("state JSON round trip continues identically", "[env]") {
-  for (const auto& id : contract_ids()) {
-    INFO(id);
-    auto a = seac::sim::make_env(id);
+  for (const auto& c : contract_cases()) {
+    INFO(c.name());
+    auto a = c.make();
     seac::sim::Rng rng(9);
-    std::vector<int> actions;
+    seac::sim::ActionBuffer actions;
     a->reset(4);
     for (int t = 0; t < 37; ++t) {
       random_actions(rng, *a, actions);
-      a->step(actions.data());
-      if (a->done()) a->reset();
+      a->step(actions);
+      if (ended(*a)) a->reset();
     }
     const nlohmann::json s = a->state();
     auto b = seac::sim::make_env_from_state(nlohmann::json::parse(s.dump()));
     CHECK(b->state() == s);
     for (int k = 0; k < a->num_agents() * a->obs_size(); ++k) REQUIRE(a->obs_all()[k] == b->obs_all()[k]);
     b->set_rng(a->rng());
-    for (int t = 0; t < steps_for(id, 200); ++t) {
+    for (int t = 0; t < steps_for(c, 200); ++t) {
       random_actions(rng, *a, actions);
-      a->step(actions.data());
-      b->step(actions.data());
+      a->step(actions);
+      b->step(actions);
       for (int k = 0; k < a->num_agents() * a->obs_size(); ++k) REQUIRE(a->obs_all()[k] == b->obs_all()[k]);
       REQUIRE(a->done() == b->done());
-      if (a->done()) {
+      REQUIRE(a->truncated() == b->truncated());
+      if (ended(*a)) {
         a->reset();
         b->reset();
       }
@@ -185,18 +213,18 @@ TEST_CASE("state JSON round trip continues identically", "[env]") {
 }
 
 TEST_CASE("step does not allocate after the first reset", "[env]") {
-  for (const auto& id : contract_ids()) {
-    INFO(id);
-    auto env = seac::sim::make_env(id);
+  for (const auto& c : contract_cases()) {
+    INFO(c.name());
+    auto env = c.make();
     seac::sim::Rng rng(2);
-    std::vector<int> actions(static_cast<std::size_t>(env->num_agents() * env->action_space().dims()));
+    seac::sim::ActionBuffer actions(env->action_space(), static_cast<std::size_t>(env->num_agents()));
     env->reset(1);
     g_allocations = 0;
     g_counting = true;
-    for (int t = 0; t < steps_for(id, 2000); ++t) {
+    for (int t = 0; t < steps_for(c, 2000); ++t) {
       random_actions(rng, *env, actions);
-      env->step(actions.data());
-      if (env->done()) env->reset();
+      env->step(actions);
+      if (ended(*env)) env->reset();
     }
     g_counting = false;
     CHECK(g_allocations.load() == 0);

@@ -120,7 +120,7 @@ TEST_CASE("every physics scene: a simulated minute of random actions, no warning
       } else {
         for (int e = 0; e < 4; ++e) REQUIRE((std::abs(pp->pos(e, 0)) < 5.0 && std::abs(pp->pos(e, 1)) < 5.0));
       }
-      if (env->done()) env->reset();
+      if (env->done() || env->truncated()) env->reset();
     }
   }
 }

@@ -225,3 +225,22 @@ TEST_CASE("seac view without a display says so in one line", "[render][cli][view
   CHECK_THAT(r.out, Catch::Contains("cannot open a window") && Catch::Contains("xvfb-run"));
   CHECK(r.out.find('\n') == r.out.size() - 1);
 }
+
+TEST_CASE("seac view plays a continuous policy, and the keyboard drives continuous predator-prey",
+          "[render][cli][viewer][continuous]") {
+  TempDir dir("view_cont");
+  const std::string run_dir = (dir.path / "run").string();
+  const Run t = run("train --preset mj-pp-continuous --steps 400 --set eval_episodes=0 --quiet --out " + run_dir);
+  INFO(t.out);
+  REQUIRE(t.status == 0);
+  const Run r = run_view("--checkpoint " + run_dir + " --step-hz 0 --frames-limit 5 --width 160 --height 120");
+  INFO(r.out);
+  REQUIRE(r.status == 0);
+  CHECK_THAT(r.out, Catch::Contains("5 frames shown, 5 steps"));
+  // Keyboard play: the arrow keys' MPE forces, as Box actions.
+  const Run k = run_view("--env mj-predator-prey-v0 --env-arg control=continuous --keys right,up,tab,left "
+                         "--frames-limit 6 --width 160 --height 120");
+  INFO(k.out);
+  REQUIRE(k.status == 0);
+  CHECK_THAT(k.out, Catch::Contains("3 steps"));
+}

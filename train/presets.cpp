@@ -29,8 +29,9 @@ const std::vector<Preset>& presets() {
       // turns any entropy bonus into a steady climb of log std: measured on
       // mj-pp-continuous (SEAC, seed 0), entropy_coef 0.01 took the
       // per-agent entropy from 2.8 to 23 (log std ~10) in 10M timesteps and
-      // 0.001 from 2.8 to 6.1 in 1.6M, with random saturated actions that
-      // leave the arena; 0 lets it fall slowly (2.8 to 2.4 in 1.6M). The
+      // 0.001 from 2.8 to 8.5 in 3M, with random saturated actions that
+      // leave the arena; 0 lets it fall slowly (2.8 to 2.0 in 3M; the rows
+      // are in docs/data/pp-continuous-entropy-coef.csv). The
       // common continuous-control choice is the same (SB3's A2C/PPO and
       // CleanRL's MuJoCo PPO use 0). The worlds end their own episodes
       // (predator-prey's 25-step max_cycles is a truncation, rware's 500

@@ -13,15 +13,15 @@ namespace seac::train {
 // rware*.yaml.
 const std::vector<Preset>& presets() {
   static const std::vector<Preset> list = {
-      {"lbf-10x10-3p-3f", "Foraging-10x10-3p-3f-v3", 25, 50'000'000, "seac/configs/foraging1.yaml"},
-      {"lbf-15x15-3p-4f", "Foraging-15x15-3p-4f-v3", 25, 50'000'000, "seac/configs/foraging2.yaml"},
-      {"lbf-12x12-2p-1f", "Foraging-12x12-2p-1f-v3", 25, 50'000'000, "seac/configs/foraging3.yaml"},
-      {"lbf-12x12-2p-1f-coop", "Foraging-12x12-2p-1f-coop-v3", 25, 50'000'000, "seac/configs/foraging4.yaml"},
-      {"lbf-8x8-2p-2f-coop", "Foraging-8x8-2p-2f-coop-v3", 25, 50'000'000, "seac/configs/foraging5.yaml"},
-      {"rware-tiny-4ag", "rware-tiny-4ag-v2", 0, 40'000'000, "seac/configs/rware1.yaml"},
-      {"rware-tiny-2ag", "rware-tiny-2ag-v2", 0, 80'000'000, "seac/configs/rware2.yaml"},
-      {"rware-tiny-2ag-hard", "rware-tiny-2ag-hard-v2", 0, 120'000'000, "seac/configs/rware3.yaml"},
-      {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml"},
+      {"lbf-10x10-3p-3f", "Foraging-10x10-3p-3f-v3", 25, 50'000'000, "seac/configs/foraging1.yaml", {}, {}},
+      {"lbf-15x15-3p-4f", "Foraging-15x15-3p-4f-v3", 25, 50'000'000, "seac/configs/foraging2.yaml", {}, {}},
+      {"lbf-12x12-2p-1f", "Foraging-12x12-2p-1f-v3", 25, 50'000'000, "seac/configs/foraging3.yaml", {}, {}},
+      {"lbf-12x12-2p-1f-coop", "Foraging-12x12-2p-1f-coop-v3", 25, 50'000'000, "seac/configs/foraging4.yaml", {}, {}},
+      {"lbf-8x8-2p-2f-coop", "Foraging-8x8-2p-2f-coop-v3", 25, 50'000'000, "seac/configs/foraging5.yaml", {}, {}},
+      {"rware-tiny-4ag", "rware-tiny-4ag-v2", 0, 40'000'000, "seac/configs/rware1.yaml", {}, {}},
+      {"rware-tiny-2ag", "rware-tiny-2ag-v2", 0, 80'000'000, "seac/configs/rware2.yaml", {}, {}},
+      {"rware-tiny-2ag-hard", "rware-tiny-2ag-hard-v2", 0, 120'000'000, "seac/configs/rware3.yaml", {}, {}},
+      {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml", {}, {}},
       // Continuous control (this project's tasks, no upstream config): the
       // paper's hyperparameters (agents/hyperparams.h) with diagonal-Gaussian
       // policies, except entropy_coef 0. Actions are clipped to the Box, so a

@@ -20,39 +20,16 @@
 #include "agents/learner.h"
 #include "agents/learner_internal.h"
 #include "agents/net.h"
+#include "tests/agents/test_util.h"
 #include "agents/rng.h"
 
 using namespace seac::agents;
+using namespace seac::agents::test;
 using Catch::Matchers::Contains;
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
 
 namespace {
-
-std::unique_ptr<NetBackend> make(Backend which, int nets, const NetShape& s, int max_rows) {
-  AdamConfig adam;
-  return which == Backend::kTorch ? make_torch_backend(nets, s, adam)
-                                  : make_fast_backend(nets, s, adam, max_rows);
-}
-
-UpdateStats empty_stats(int n) {
-  UpdateStats st;
-  for (auto* v : {&st.policy_loss, &st.value_loss, &st.entropy, &st.seac_policy_loss,
-                  &st.seac_value_loss, &st.grad_norm})
-    v->assign(static_cast<std::size_t>(n), -1.f);
-  return st;
-}
-
-std::vector<float> params_of(Learner& l) {
-  NetBackend& b = learner_backend(l);
-  std::vector<float> p(static_cast<std::size_t>(b.num_nets()) * b.layout().count);
-  b.get_params(p.data());
-  return p;
-}
-
-std::string temp_path(const std::string& name) {
-  return std::string("/tmp/seac_gaussian_test_") + std::to_string(::getpid()) + "_" + name;
-}
 
 // ---------------------------------------------------------------------------
 // Two agents, obs 1, hidden 1, action_dim 2, one sample each (B = 1).

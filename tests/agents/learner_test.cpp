@@ -15,8 +15,10 @@
 
 #include "agents/learner.h"
 #include "agents/learner_internal.h"
+#include "tests/agents/test_util.h"
 
 using namespace seac::agents;
+using namespace seac::agents::test;
 using Catch::Matchers::Contains;
 using Catch::Matchers::WithinAbs;
 
@@ -88,17 +90,6 @@ std::vector<int> run(Learner& l, FakeEnv& env, int steps, int* step_in_rollout,
     }
   }
   return all;
-}
-
-std::vector<float> params_of(Learner& l) {
-  NetBackend& b = learner_backend(l);
-  std::vector<float> p(static_cast<std::size_t>(b.num_nets()) * b.layout().count);
-  b.get_params(p.data());
-  return p;
-}
-
-std::string temp_path(const std::string& name) {
-  return std::string("/tmp/seac_agents_test_") + std::to_string(::getpid()) + "_" + name;
 }
 
 }  // namespace

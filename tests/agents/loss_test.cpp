@@ -8,26 +8,14 @@
 #include <vector>
 
 #include "agents/net.h"
+#include "tests/agents/test_util.h"
 
 using namespace seac::agents;
+using namespace seac::agents::test;
 using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
 
 namespace {
-
-std::unique_ptr<NetBackend> make(Backend which, int nets, const NetShape& s, int max_rows) {
-  AdamConfig adam;
-  return which == Backend::kTorch ? make_torch_backend(nets, s, adam)
-                                  : make_fast_backend(nets, s, adam, max_rows);
-}
-
-UpdateStats empty_stats(int n) {
-  UpdateStats st;
-  for (auto* v : {&st.policy_loss, &st.value_loss, &st.entropy, &st.seac_policy_loss,
-                  &st.seac_value_loss, &st.grad_norm})
-    v->assign(static_cast<std::size_t>(n), -1.f);
-  return st;
-}
 
 // Two agents, obs 1, hidden 1, 2 actions, one sample each (B = 1).
 // Canonical layout per net: w1a b1a w2a b2a w1c b1c w2c b2c wv bv wp0 wp1 bp0 bp1.

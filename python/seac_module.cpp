@@ -45,6 +45,20 @@ py::array_t<float> copy_floats(const std::vector<float>& v) {
   return a;
 }
 
+// Throws unless `a` has `shape` ([.., agents, dims]); with `one_component`,
+// [.., agents] is accepted too.
+void check_action_shape(const py::array& a, const std::vector<py::ssize_t>& shape, bool one_component,
+                        const char* what) {
+  std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
+  std::vector<py::ssize_t> want = shape;
+  if (one_component && got.size() + 1 == want.size()) want.pop_back();
+  if (got == want) return;
+  std::string g, w;
+  for (auto x : got) g += (g.empty() ? "" : ", ") + std::to_string(x);
+  for (auto x : want) w += (w.empty() ? "" : ", ") + std::to_string(x);
+  throw std::runtime_error(std::string(what) + ": shape (" + g + ") does not match (" + w + ")");
+}
+
 // Checks the dtype and shape of an action array against `shape` and returns
 // it as int32 values in `out` (no copy when it already is C-contiguous int32:
 // then `*direct` points at its data). Ranges are checked against `nvec`.
@@ -54,16 +68,7 @@ const int* discrete_actions(const py::array& a, const std::vector<py::ssize_t>& 
   if (kind != 'i' && kind != 'u')
     throw TypeErrorMsg(std::string(what) + ": this environment takes integer actions; got dtype " +
                        std::string(py::str(a.dtype())));
-  std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
-  // [.., agents] is accepted for one-component action spaces.
-  std::vector<py::ssize_t> want = shape;
-  if (nvec.size() == 1 && got.size() + 1 == want.size()) want.pop_back();
-  if (got != want) {
-    std::string g, w;
-    for (auto x : got) g += (g.empty() ? "" : ", ") + std::to_string(x);
-    for (auto x : want) w += (w.empty() ? "" : ", ") + std::to_string(x);
-    throw std::runtime_error(std::string(what) + ": shape (" + g + ") does not match (" + w + ")");
-  }
+  check_action_shape(a, shape, nvec.size() == 1, what);
   const std::size_t n = static_cast<std::size_t>(a.size());
   const int* data = nullptr;
   if (py::isinstance<py::array_t<std::int32_t, py::array::c_style>>(a)) {
@@ -105,15 +110,7 @@ const float* float_actions(const py::array& a, const std::vector<py::ssize_t>& s
   if (a.dtype().kind() != 'f')
     throw TypeErrorMsg(std::string(what) + ": this environment takes float actions (control=continuous); got dtype " +
                        std::string(py::str(a.dtype())));
-  std::vector<py::ssize_t> got(a.shape(), a.shape() + a.ndim());
-  std::vector<py::ssize_t> want = shape;
-  if (want.back() == 1 && got.size() + 1 == want.size()) want.pop_back();
-  if (got != want) {
-    std::string g, w;
-    for (auto x : got) g += (g.empty() ? "" : ", ") + std::to_string(x);
-    for (auto x : want) w += (w.empty() ? "" : ", ") + std::to_string(x);
-    throw std::runtime_error(std::string(what) + ": shape (" + g + ") does not match (" + w + ")");
-  }
+  check_action_shape(a, shape, shape.back() == 1, what);
   if (py::isinstance<py::array_t<float, py::array::c_style>>(a)) return static_cast<const float*>(a.data());
   py::array_t<float, py::array::c_style | py::array::forcecast> f(a);
   out.assign(f.data(), f.data() + f.size());

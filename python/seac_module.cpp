@@ -156,7 +156,8 @@ class EnvCore {
     nlohmann::json j = sim::parse_json_limited(text);
     if (j.is_discarded()) {
       try {
-        (void)nlohmann::json::parse(text);  // throws the parser's message
+        const nlohmann::json unused = nlohmann::json::parse(text);  // throws the parser's message
+        (void)unused;
       } catch (const nlohmann::json::exception& e) {
         throw std::runtime_error(std::string("state: not valid JSON (") + e.what() + ")");
       }

@@ -117,7 +117,8 @@ class Writer {
   template <typename T>
   void vec(const std::vector<T>& v) {
     pod<std::uint64_t>(v.size());
-    buf_.append(reinterpret_cast<const char*>(v.data()), sizeof(T) * v.size());
+    // an empty vector's data() may be null (the other kind's actions)
+    if (!v.empty()) buf_.append(reinterpret_cast<const char*>(v.data()), sizeof(T) * v.size());
   }
   void str(const std::string& s) {
     pod<std::uint64_t>(s.size());
@@ -148,7 +149,7 @@ class Reader {
            std::to_string(expected));
     need(sizeof(T) * n);
     std::vector<T> v(n);
-    std::memcpy(v.data(), buf_.data() + pos_, sizeof(T) * n);
+    if (n > 0) std::memcpy(v.data(), buf_.data() + pos_, sizeof(T) * n);
     pos_ += sizeof(T) * n;
     return v;
   }

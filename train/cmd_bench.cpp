@@ -42,13 +42,13 @@ void run_bench_env(const BenchEnvOptions& o) {
     for (int k = 0; k < 256; ++k) {
       for (int a = 0; a < agents; ++a)
         for (int d = 0; d < dims; ++d) {
-          const auto k = static_cast<std::size_t>(d);
+          const auto c = static_cast<std::size_t>(d);
           if (actions.is_float())  // uniform in the Box
             actions.floats()[a * dims + d] =
-                static_cast<float>(space.low[k] + (space.high[k] - space.low[k]) * action_rng.uniform());
+                static_cast<float>(space.low[c] + (space.high[c] - space.low[c]) * action_rng.uniform());
           else
             actions.ints()[a * dims + d] =
-                static_cast<int>(action_rng.below(static_cast<std::uint64_t>(space.nvec[k])));
+                static_cast<int>(action_rng.below(static_cast<std::uint64_t>(space.nvec[c])));
         }
       env->step(actions);
       checksum += env->obs_all()[0];

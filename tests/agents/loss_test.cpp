@@ -290,17 +290,7 @@ TEST_CASE("fast backend equals the LibTorch reference on random networks", "[age
     ref->update(b, sr);
     for (int k = 0; k < N; ++k) CHECK_THAT(sf.grad_norm[k], WithinRel(sr.grad_norm[k], 1e-4f));
   }
-  std::vector<float> pf(params.size()), pr(params.size());
-  fast->get_params(pf.data());
-  ref->get_params(pr.data());
-  for (std::size_t i = 0; i < pf.size(); ++i) CHECK_THAT(pf[i], WithinAbs(pr[i], 1e-5));
-  std::vector<float> mf(params.size()), vf(params.size()), mr(params.size()), vr(params.size());
-  std::vector<std::int64_t> tf(nets), tr(nets);
-  fast->get_optim(mf.data(), vf.data(), tf.data());
-  ref->get_optim(mr.data(), vr.data(), tr.data());
-  CHECK(tf == tr);
-  CHECK(tf[0] == 3);
-  for (std::size_t i = 0; i < mf.size(); ++i) CHECK_THAT(mf[i], WithinAbs(mr[i], 1e-5 * max_g));
+  check_same_params_and_adam(*fast, *ref, max_g, 3);
 }
 
 TEST_CASE("acting forward: fast equals LibTorch", "[agents][loss]") {

@@ -4,9 +4,12 @@
 
 #include <unistd.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <catch2/catch.hpp>
 
 #include "agents/learner.h"
 #include "agents/learner_internal.h"
@@ -35,6 +38,28 @@ inline std::vector<float> params_of(Learner& l) {
   std::vector<float> p(static_cast<std::size_t>(b.num_nets()) * b.layout().count);
   b.get_params(p.data());
   return p;
+}
+
+// After the same updates on both: the fast backend's parameters equal the
+// reference's to 1e-5 and its Adam first moments to 1e-5 * max_g (the
+// largest gradient), both at `steps` Adam steps. Returns the reference's
+// parameters, for checks of the caller's own.
+inline std::vector<float> check_same_params_and_adam(const NetBackend& fast, const NetBackend& ref, double max_g,
+                                                     std::int64_t steps) {
+  using Catch::Matchers::WithinAbs;
+  const std::size_t n = static_cast<std::size_t>(ref.num_nets()) * ref.layout().count;
+  std::vector<float> pf(n), pr(n);
+  fast.get_params(pf.data());
+  ref.get_params(pr.data());
+  for (std::size_t i = 0; i < n; ++i) CHECK_THAT(pf[i], WithinAbs(pr[i], 1e-5));
+  std::vector<float> mf(n), vf(n), mr(n), vr(n);
+  std::vector<std::int64_t> tf(static_cast<std::size_t>(ref.num_nets())), tr(tf.size());
+  fast.get_optim(mf.data(), vf.data(), tf.data());
+  ref.get_optim(mr.data(), vr.data(), tr.data());
+  CHECK(tf == tr);
+  CHECK(tf[0] == steps);
+  for (std::size_t i = 0; i < n; ++i) CHECK_THAT(mf[i], WithinAbs(mr[i], 1e-5 * max_g));
+  return pr;
 }
 
 // A path in /tmp unique to this process.

@@ -15,6 +15,23 @@ def run_dir(tmp_path_factory):
     return out
 
 
+def first_episode_totals(policy, venv, actions_ok):
+    """Each copy's first episode total (sum over agents), acting with ``policy``
+    as ``seac eval`` does; ``actions_ok(actions)`` must hold at every step."""
+    totals = [None] * venv.num_envs
+    running = np.zeros(venv.num_envs)
+    while any(t is None for t in totals):
+        actions = policy.act(venv.obs)
+        assert actions_ok(actions)
+        _, rewards, terminated, truncated, _ = venv.step(actions)
+        running += rewards.sum(axis=1)
+        for i in np.flatnonzero(terminated | truncated):
+            if totals[i] is None:
+                totals[i] = running[i]
+            running[i] = 0
+    return totals
+
+
 def test_train_helper_reports_the_cli_error(tmp_path):
     with pytest.raises(ValueError, match="unknown hyperparameter"):
         seac.train(tmp_path / "x", env="Foraging-8x8-2p-1f-v3", steps=100, sets={"no_such": 1})
@@ -29,17 +46,7 @@ def test_policy_acts_as_seac_eval(run_dir):
     assert policy.timesteps == 2000 and policy.num_agents == 2
     venv = policy.make_vector(episodes, seed=seed)
     policy.seed(seed)
-    totals = [None] * episodes
-    running = np.zeros(episodes)
-    while any(t is None for t in totals):
-        obs = venv.obs
-        actions = policy.act(obs)  # [n, agent]
-        _, rewards, terminated, truncated, _ = venv.step(actions)
-        running += rewards.sum(axis=1)
-        for i in np.flatnonzero(terminated | truncated):
-            if totals[i] is None:
-                totals[i] = running[i]
-            running[i] = 0
+    totals = first_episode_totals(policy, venv, lambda a: a.shape == (episodes, 2))  # [n, agent]
     assert np.mean(totals) == pytest.approx(want["mean"], abs=1e-9)
     # Single observations and greedy actions.
     single = policy.act(venv.obs[0], greedy=True)
@@ -93,17 +100,8 @@ def test_continuous_policy_acts_as_seac_eval(tmp_path):
     assert policy.log_std().shape == (3, 2)
     venv = policy.make_vector(episodes, seed=seed)
     policy.seed(seed)
-    totals = [None] * episodes
-    running = np.zeros(episodes)
-    while any(t is None for t in totals):
-        actions = policy.act(venv.obs)  # [n, agent, 2] float32, unclipped
-        assert actions.dtype == np.float32 and actions.shape == (episodes, 3, 2)
-        _, rewards, terminated, truncated, _ = venv.step(actions)
-        running += rewards.sum(axis=1)
-        for i in np.flatnonzero(terminated | truncated):
-            if totals[i] is None:
-                totals[i] = running[i]
-            running[i] = 0
+    # [n, agent, 2] float32, unclipped
+    totals = first_episode_totals(policy, venv, lambda a: a.dtype == np.float32 and a.shape == (episodes, 3, 2))
     assert np.mean(totals) == pytest.approx(want["mean"], abs=1e-6)
     means, _ = policy.forward(venv.obs[:1])
     np.testing.assert_array_equal(policy.act(venv.obs[0], greedy=True), means[0])

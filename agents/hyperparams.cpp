@@ -130,6 +130,7 @@ const Field kFields[] = {
     {"seac_own_critic_targets", Kind::kBool, nullptr, nullptr,
      &Hyperparams::seac_own_critic_targets},
     {"is_clip", Kind::kDouble, &Hyperparams::is_clip},
+    {"reward_scale", Kind::kDouble, &Hyperparams::reward_scale},
     {"num_processes", Kind::kInt, nullptr, &Hyperparams::num_processes},
     {"num_steps", Kind::kInt, nullptr, &Hyperparams::num_steps},
     {"hidden", Kind::kInt, nullptr, &Hyperparams::hidden},
@@ -232,6 +233,7 @@ void Hyperparams::validate() const {
   check(max_grad_norm > 0, "max_grad_norm", max_grad_norm, "> 0");
   check(seac_coef >= 0, "seac_coef", seac_coef, ">= 0");
   check(is_clip >= 0, "is_clip", is_clip, ">= 0 (0 = off)");
+  check(reward_scale > 0 && reward_scale <= 1e6, "reward_scale", reward_scale, "in (0, 1e6]");
   // Upper bounds keep a bad config or checkpoint from building millions of
   // environments or an absurd rollout buffer (upstream uses 4 and 5).
   check(num_processes >= 1 && num_processes <= kMaxProcesses, "num_processes", num_processes, "in [1, 1024]");

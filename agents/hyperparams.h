@@ -39,6 +39,11 @@ struct Hyperparams {
   // term (0 = off, the paper's and upstream's choice). Mostly for continuous
   // actions, whose density ratios are unbounded. Must be >= 0.
   double is_clip = 0.0;
+  // Multiplies every reward the learner learns from (its returns and
+  // advantages), not the returns the trainer logs. 1 (off) is the paper's;
+  // for rewards of tens per step, as simple_tag's dense ones, a smaller
+  // scale keeps the advantages near the entropy bonus's size. Must be > 0.
+  double reward_scale = 1.0;
   int num_processes = 4;         // parallel environments
   int num_steps = 5;             // n-step rollout length
   int hidden = 64;               // width of both hidden layers

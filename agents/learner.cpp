@@ -278,10 +278,11 @@ class LearnerImpl final : public Learner {
                const std::uint8_t* truncated) override {
     if (!acted_) throw std::runtime_error("learner observe(): act() was not called for this step");
     const int t = step_;
+    const auto scale = static_cast<float>(hp_.reward_scale);
     for (int a = 0; a < N_; ++a)
       for (int e = 0; e < E_; ++e) {
         rewards_[static_cast<long>(a) * B_ + static_cast<long>(t) * E_ + e] =
-            rewards[static_cast<long>(e) * N_ + a];
+            rewards[static_cast<long>(e) * N_ + a] * scale;
         float* dst = t + 1 < T_ ? obs_at(a, t + 1, e) : next_at(a, e);
         std::memcpy(dst, next_obs + (static_cast<long>(e) * N_ + a) * D_, sizeof(float) * D_);
       }

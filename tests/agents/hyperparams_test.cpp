@@ -38,7 +38,7 @@ TEST_CASE("hyperparams: JSON round trip", "[agents][hyperparams]") {
   const nlohmann::json j = hp.to_json();
   CHECK(j.at("algo") == "snac");
   CHECK(j.at("backend") == "torch");
-  CHECK(j.size() == 17);
+  CHECK(j.size() == 18);
   Hyperparams back;
   back.update_from_json(j);
   CHECK(back.to_json() == j);

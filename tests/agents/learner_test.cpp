@@ -402,3 +402,42 @@ TEST_CASE("learner: a checkpoint's bytes quoted in an error stay one line", "[ag
     CHECK_THAT(what, Contains("algorithm 'se\\nc'") && Contains("x/learner.bin"));
   }
 }
+
+TEST_CASE("learner: reward_scale is learning from scaled rewards", "[agents][learner]") {
+  const Backend backend = GENERATE(Backend::kFast, Backend::kTorch);
+  INFO(backend_name(backend));
+  // scale 0.25 on rewards r, scale 1 on rewards 0.25 r, scale 1 on r.
+  FakeEnv e1(3, 3, 6, 4, 2), e2(3, 3, 6, 4, 2), e3(3, 3, 6, 4, 2);
+  Hyperparams scaled = small_hp(Algo::kSeac, backend);
+  scaled.reward_scale = 0.25;
+  auto a = Learner::create(scaled, shape_of(e1), 9);
+  auto b = Learner::create(small_hp(Algo::kSeac, backend), shape_of(e2), 9);
+  auto c = Learner::create(small_hp(Algo::kSeac, backend), shape_of(e3), 9);
+  a->start(e1.obs.data());
+  b->start(e2.obs.data());
+  c->start(e3.obs.data());
+  std::vector<int> actions(3 * 3);
+  for (int s = 1; s <= 8; ++s) {
+    a->act(actions.data());
+    e1.step(actions.data());
+    a->observe(e1.obs.data(), e1.rewards.data(), e1.ended.data(), e1.truncated.data());
+    b->act(actions.data());
+    e2.step(actions.data());
+    for (float& r : e2.rewards) r *= 0.25f;
+    b->observe(e2.obs.data(), e2.rewards.data(), e2.ended.data(), e2.truncated.data());
+    c->act(actions.data());
+    e3.step(actions.data());
+    c->observe(e3.obs.data(), e3.rewards.data(), e3.ended.data(), e3.truncated.data());
+    if (s % 4 == 0) {
+      a->update();
+      b->update();
+      c->update();
+    }
+  }
+  CHECK(params_of(*a) == params_of(*b));
+  CHECK(params_of(*a) != params_of(*c));
+  CHECK(Hyperparams{}.reward_scale == 1.0);
+  Hyperparams bad;
+  bad.reward_scale = 0;
+  CHECK_THROWS_WITH(bad.validate(), Contains("reward_scale"));
+}

@@ -165,10 +165,10 @@ void handle_key(State& s, int key) {
     if (key == GLFW_KEY_P || key == GLFW_KEY_L) a = A::kToggleLoad;
     if (key == GLFW_KEY_SPACE) a = A::kNoop;
   } else if (s.play == Play::kParticle) {
-    if (key == GLFW_KEY_LEFT) a = 1;
-    if (key == GLFW_KEY_RIGHT) a = 2;
-    if (key == GLFW_KEY_DOWN) a = 3;
-    if (key == GLFW_KEY_UP) a = 4;
+    if (key == GLFW_KEY_RIGHT) a = 1;  // MPE's set: 1 +x, 2 -x, 3 +y, 4 -y
+    if (key == GLFW_KEY_LEFT) a = 2;
+    if (key == GLFW_KEY_UP) a = 3;
+    if (key == GLFW_KEY_DOWN) a = 4;
     if (key == GLFW_KEY_SPACE) a = 0;
   }
   if (a >= 0) s.pending = a;

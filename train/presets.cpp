@@ -27,8 +27,9 @@ const std::vector<Preset>& presets() {
       // policies, except entropy_coef 0. Actions are clipped to the Box, so a
       // standard deviation beyond the Box costs the policy nothing, and Adam
       // turns any entropy bonus into a steady climb of log std: measured on
-      // mj-pp-continuous (SEAC, seed 0), entropy_coef 0.01 took the
-      // per-agent entropy from 2.8 to 23 (log std ~10) in 10M timesteps and
+      // mj-pp-continuous (SEAC, seed 0, on mj-predator-prey-v0, which v1
+      // replaced), entropy_coef 0.01 took the per-agent entropy from 2.8
+      // to 23 (log std ~10) in 10M timesteps and
       // 0.001 from 2.8 to 8.5 in 3M, with random saturated actions that
       // leave the arena; 0 lets it fall slowly (2.8 to 2.0 in 3M; the rows
       // are in docs/data/pp-continuous-entropy-coef.csv). The
@@ -38,7 +39,7 @@ const std::vector<Preset>& presets() {
       // steps a true end), so no wrapper. Budgets: 10M for predator-prey
       // (measured curves in the README), 20M for the warehouse (issue 8's
       // bound).
-      {"mj-pp-continuous", "mj-predator-prey-v0", 0, 10'000'000, "this project: continuous predator-prey",
+      {"mj-pp-continuous", "mj-predator-prey-v1", 0, 10'000'000, "this project: continuous predator-prey",
        {"control=continuous"}, {"entropy_coef=0"}},
       {"mj-rware-tiny-2ag-continuous", "mj-rware-tiny-2ag-v0", 0, 20'000'000,
        "this project: continuous physics warehouse", {"control=continuous"}, {"entropy_coef=0"}},

@@ -1,5 +1,6 @@
-<!-- The prey particle (template; {{name}} is "prey<i>"). Two slide joints in
-     the plane, one motor per axis, driven by the scripted fleeing policy. -->
+<!-- One prey particle (template; {{name}} is "prey<i>"). Two slide joints in
+     the plane, no actuator: seac drives the slides with MPE's per-step
+     velocity update, the action chosen by the prey policy. -->
 <body name="{{name}}">
   <joint name="{{name}}_x" axis="1 0 0"/>
   <joint name="{{name}}_y" axis="0 1 0"/>

@@ -50,7 +50,7 @@ std::vector<std::string> mj_rware_candidates() {
 }
 
 std::optional<json> parse_mj_pp(const std::string& id) {
-  if (id != "mj-predator-prey-v0") return std::nullopt;
+  if (id != "mj-predator-prey-v1") return std::nullopt;
   return MjPredatorPreyConfig{}.to_json();
 }
 
@@ -71,15 +71,15 @@ std::vector<EnvFamily> physics_env_families() {
       mj_rware_candidates});
   f.push_back(EnvFamily{
       "mj-predator-prey",
-      "mj-predator-prey-v0",
-      "Sparse predator-prey in MuJoCo on simple_tag's physical parameters, scripted fleeing prey",
-      {"mj-predator-prey-v0"},
+      "mj-predator-prey-v1",
+      "MPE simple_tag in MuJoCo, calibrated against mpe-simple-tag-v0 (MuJoCo's contacts); sparse reward, trained prey",
+      {"mj-predator-prey-v1"},
       parse_mj_pp,
       [] { return MjPredatorPreyConfig{}.to_json(); },
       [](const json& p) -> std::unique_ptr<Env> {
         return std::make_unique<MjPredatorPreyEnv>(MjPredatorPreyConfig::from_json(p));
       },
-      [] { return std::vector<std::string>{"mj-predator-prey-v0"}; }});
+      [] { return std::vector<std::string>{"mj-predator-prey-v1"}; }});
   return f;
 }
 

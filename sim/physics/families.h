@@ -1,7 +1,7 @@
 // Registry entries of the MuJoCo worlds (appended to sim/registry.cpp's
 // table):
 //   mj-rware-{tiny|small|medium|large}-Nag[-easy|-hard]-v0   physics warehouse
-//   mj-predator-prey-v0                                      physics predator-prey
+//   mj-predator-prey-v1                                      physics predator-prey
 // The warehouse ids take the grid warehouse's parameters for the same size
 // (rware-{size}-Nag[-easy|-hard]-v2) plus the physics ones; custom layouts
 // through the `layout` override.

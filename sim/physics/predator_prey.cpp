@@ -1,14 +1,21 @@
+// mj-predator-prey-v1: MPE's simple_tag in MuJoCo (see predator_prey.h for
+// the step and why it is built this way). Rules, observations and the state
+// schema follow sim/mpe/simple_tag.cpp piece by piece; the MPE velocity
+// update is written in upstream's order of operations.
 #include "sim/physics/predator_prey.h"
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <map>
+#include <optional>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
-#include "sim/adapter/particle_actions.h"
-#include "sim/physics/params.h"
+#include "sim/json_int.h"
+#include "sim/model_files.h"
 
 namespace seac::sim {
 namespace {
@@ -17,22 +24,45 @@ using nlohmann::json;
 using physics::num;
 
 constexpr const char* kFamily = "mj-predator-prey";
-constexpr double kControlPeriod = 0.1;  // MPE dt (also in the scene's custom numeric)
+constexpr double kStep = 0.1;            // MPE's dt; the model's control_period must equal it
+constexpr int kMaxEntities = 16;         // per kind
+constexpr double kMaxCoordinate = 1e9;   // |position|, |velocity| accepted by set_state
+
+const char* const kParamKeys[] = {"num_adversaries", "num_good", "num_obstacles", "max_cycles",
+                                  "reward",          "prey",     "timestep",      "control"};
+const char* const kStateKeys[] = {"env", "params", "step", "agents", "landmarks"};
+
+std::string quoted(const std::string& s) { return "\"" + s + "\""; }
+
+int substeps_of(double timestep) { return static_cast<int>(std::lround(kStep / timestep)); }
 
 double custom_numeric(const mjModel* m, const char* name) {
   const int id = physics::require_id(m, mjOBJ_NUMERIC, name);
   return m->numeric_data[m->numeric_adr[id]];
 }
 
-int substeps_of(double timestep) {
-  return static_cast<int>(std::lround(kControlPeriod / timestep));
+// [x, y] of finite numbers within kMaxCoordinate, or Error naming `field`.
+void read_vec2(const json& v, const std::string& ctx, const std::string& field, double* out) {
+  if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+    throw Error(ctx + quoted(field) + " must be [x, y] numbers, got " + v.dump());
+  for (int k = 0; k < 2; ++k) {
+    const double d = v[static_cast<std::size_t>(k)].get<double>();
+    if (!std::isfinite(d) || std::fabs(d) > kMaxCoordinate)
+      throw Error(ctx + quoted(field) + " must be finite numbers of magnitude at most 1e9, got " + v.dump());
+    out[k] = d;
+  }
 }
 
-// simple_tag's `bound` beyond the arena edge, for one coordinate.
-double border_penalty(double x, double edge) {
-  const double a = std::abs(x);
-  if (a <= edge) return 0.0;
-  return std::min(std::exp(2.0 * a - 2.0 * edge), 10.0);
+void check_keys(const json& o, const std::string& ctx, const std::string& name,
+                std::initializer_list<const char*> keys) {
+  if (!o.is_object()) throw Error(ctx + quoted(name) + " must be an object, got " + o.dump());
+  std::string list;
+  for (const char* k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
+  for (auto it = o.begin(); it != o.end(); ++it)
+    if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; }))
+      throw Error(ctx + "unknown key " + quoted(name + "." + it.key()) + " (known: " + list + ")");
+  for (const char* k : keys)
+    if (!o.contains(k)) throw Error(ctx + "missing field " + quoted(name + "." + k));
 }
 
 }  // namespace
@@ -40,15 +70,27 @@ double border_penalty(double x, double edge) {
 // ------------------------------------------------------------------ config
 
 MjPredatorPreyConfig MjPredatorPreyConfig::from_json(const json& p) {
-  physics::reject_unknown(p, {"n_predators", "n_obstacles", "max_cycles", "prey_speed",
-                              "boundary_penalty", "timestep", "control"},
+  physics::reject_unknown(p, {"num_adversaries", "num_good", "num_obstacles", "max_cycles", "reward", "prey",
+                              "timestep", "control"},
                           kFamily);
+  const std::string ctx = std::string(kFamily) + " params: ";
   MjPredatorPreyConfig c;
-  physics::read_int(p, "n_predators", c.n_predators, kFamily);
-  physics::read_int(p, "n_obstacles", c.n_obstacles, kFamily);
+  physics::read_int(p, "num_adversaries", c.num_adversaries, kFamily);
+  physics::read_int(p, "num_good", c.num_good, kFamily);
+  physics::read_int(p, "num_obstacles", c.num_obstacles, kFamily);
   physics::read_int(p, "max_cycles", c.max_cycles, kFamily);
-  physics::read_double(p, "prey_speed", c.prey_speed, kFamily);
-  physics::read_double(p, "boundary_penalty", c.boundary_penalty, kFamily);
+  if (p.contains("reward")) {
+    const json& r = p["reward"];
+    if (r == "sparse") c.reward = MpeReward::kSparse;
+    else if (r == "dense") c.reward = MpeReward::kDense;
+    else throw Error(ctx + "reward must be \"sparse\" or \"dense\", got " + r.dump());
+  }
+  if (p.contains("prey")) {
+    const json& r = p["prey"];
+    const std::optional<PreyKind> k = r.is_string() ? parse_prey_kind(r.get<std::string>()) : std::nullopt;
+    if (!k) throw Error(ctx + "prey must be " + prey_kind_names() + ", got " + r.dump());
+    c.prey = *k;
+  }
   physics::read_double(p, "timestep", c.timestep, kFamily);
   physics::read_control(p, c.control, kFamily);
   c.validate();
@@ -56,53 +98,54 @@ MjPredatorPreyConfig MjPredatorPreyConfig::from_json(const json& p) {
 }
 
 json MjPredatorPreyConfig::to_json() const {
-  return json{{"n_predators", n_predators}, {"n_obstacles", n_obstacles},
-              {"max_cycles", max_cycles},   {"prey_speed", prey_speed},
-              {"boundary_penalty", boundary_penalty}, {"timestep", timestep},
+  return json{{"num_adversaries", num_adversaries},
+              {"num_good", num_good},
+              {"num_obstacles", num_obstacles},
+              {"max_cycles", max_cycles},
+              {"reward", reward == MpeReward::kSparse ? "sparse" : "dense"},
+              {"prey", prey_kind_name(prey)},
+              {"timestep", timestep},
               {"control", physics::control_name(control)}};
 }
 
 void MjPredatorPreyConfig::validate() const {
   const std::string f = std::string(kFamily) + " params: ";
-  if (n_predators < 2 || n_predators > 16)
-    throw Error(f + "n_predators must be in [2, 16] (a catch needs two), got " + std::to_string(n_predators));
-  if (n_obstacles < 0 || n_obstacles > 16)
-    throw Error(f + "n_obstacles must be in [0, 16], got " + std::to_string(n_obstacles));
-  if (max_cycles < 1) throw Error(f + "max_cycles must be >= 1, got " + std::to_string(max_cycles));
-  if (!(prey_speed > 0.0 && prey_speed <= 1.0))
-    throw Error(f + "prey_speed must be in (0, 1], got " + num(prey_speed));
-  if (!(boundary_penalty >= 0.0 && std::isfinite(boundary_penalty)))
-    throw Error(f + "boundary_penalty must be a finite number >= 0, got " + num(boundary_penalty));
-  if (!(timestep > 0.0 && timestep <= kControlPeriod))
+  auto check = [&](const char* key, int v, int lo, int hi) {
+    if (v < lo || v > hi)
+      throw Error(f + key + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+                  std::to_string(v));
+  };
+  check("num_adversaries", num_adversaries, 1, kMaxEntities);
+  check("num_good", num_good, 1, kMaxEntities);
+  check("num_obstacles", num_obstacles, 0, kMaxEntities);
+  check("max_cycles", max_cycles, 1, 1000000000);
+  if (!(timestep > 0.0 && timestep <= kStep))
     throw Error(f + "timestep must be in (0, 0.1], got " + num(timestep));
   const int n = substeps_of(timestep);
-  if (std::abs(n * timestep - kControlPeriod) > 1e-9)
-    throw Error(f + "timestep must divide the 0.1 s control period, got " + num(timestep));
+  if (std::abs(n * timestep - kStep) > 1e-9)
+    throw Error(f + "timestep must divide the 0.1 s step, got " + num(timestep));
 }
 
 // ------------------------------------------------------------------- scene
 
 std::string MjPredatorPreyEnv::scene_xml(const MjPredatorPreyConfig& c) {
-  const std::string predator = physics::read_model_file("predator/predator.xml");
-  const std::string predator_act = physics::read_model_file("predator/actuators.xml");
-  const std::string prey = physics::read_model_file("prey/prey.xml");
-  const std::string prey_act = physics::read_model_file("prey/actuators.xml");
-  const std::string obstacle = physics::read_model_file("obstacle/obstacle.xml");
-  std::string bodies, actuators;
-  for (int i = 0; i < c.n_predators; ++i) {
-    const std::map<std::string, std::string> v{{"name", "predator" + std::to_string(i)}};
-    bodies += physics::fill_template(predator, v, "predator/predator.xml");
-    actuators += physics::fill_template(predator_act, v, "predator/actuators.xml");
-  }
-  {
-    const std::map<std::string, std::string> v{{"name", "prey0"}};
-    bodies += physics::fill_template(prey, v, "prey/prey.xml");
-    actuators += physics::fill_template(prey_act, v, "prey/actuators.xml");
-  }
-  for (int k = 0; k < c.n_obstacles; ++k)
+  const std::string predator = read_model_file("predator/predator.xml");
+  const std::string prey = read_model_file("prey/prey.xml");
+  const std::string obstacle = read_model_file("obstacle/obstacle.xml");
+  std::string bodies;
+  for (int i = 0; i < c.num_adversaries; ++i)
+    bodies += physics::fill_template(predator, {{"name", "predator" + std::to_string(i)}}, "predator/predator.xml");
+  for (int k = 0; k < c.num_good; ++k)
+    bodies += physics::fill_template(prey, {{"name", "prey" + std::to_string(k)}}, "prey/prey.xml");
+  for (int k = 0; k < c.num_obstacles; ++k)
     bodies += physics::fill_template(obstacle, {{"name", "obstacle" + std::to_string(k)}}, "obstacle/obstacle.xml");
-  return physics::fill_template(physics::read_model_file("predator_prey/scene.xml"),
-                                {{"timestep", num(c.timestep)}, {"bodies", bodies}, {"actuators", actuators}},
+  // Contacts: a sphere in the plane touches at most a handful of others.
+  const int n = c.num_adversaries + c.num_good + c.num_obstacles;
+  return physics::fill_template(read_model_file("predator_prey/scene.xml"),
+                                {{"timestep", num(c.timestep)},
+                                 {"bodies", bodies},
+                                 {"nconmax", std::to_string(20 + 6 * n)},
+                                 {"njmax", std::to_string(20 + 6 * n)}},
                                 "predator_prey/scene.xml");
 }
 
@@ -114,299 +157,318 @@ MjPredatorPreyEnv::MjPredatorPreyEnv(MjPredatorPreyConfig config) : config_(std:
   data_ = physics::make_data(model_.get());
   const mjModel* m = model_.get();
   substeps_ = substeps_of(config_.timestep);
-  entities_ = config_.n_predators + 1;
-  for (int e = 0; e < entities_; ++e) {
-    const bool is_prey = e == config_.n_predators;
-    const std::string name = is_prey ? "prey0" : "predator" + std::to_string(e);
+  const int na = config_.num_adversaries, ng = config_.num_good, nl = config_.num_obstacles;
+  n_agents_ = na + ng;
+  n_entities_ = n_agents_ + nl;
+  dt_ = custom_numeric(m, "control_period");
+  damping_ = custom_numeric(m, "damping");
+  if (std::abs(dt_ - kStep) > 1e-12)
+    throw Error("predator_prey model: control_period must be MPE's 0.1 s, got " + num(dt_));
+  for (int i = 0; i < n_agents_; ++i) {
+    const bool prey = i >= na;
+    const std::string name = prey ? "prey" + std::to_string(i - na) : "predator" + std::to_string(i);
     const int jx = physics::require_id(m, mjOBJ_JOINT, name + "_x");
     const int jy = physics::require_id(m, mjOBJ_JOINT, name + "_y");
-    if (m->jnt_dofadr[jy] != m->jnt_dofadr[jx] + 1 || m->jnt_type[jx] != mjJNT_SLIDE)
+    if (m->jnt_type[jx] != mjJNT_SLIDE || m->jnt_type[jy] != mjJNT_SLIDE ||
+        m->jnt_dofadr[jy] != m->jnt_dofadr[jx] + 1 || m->jnt_qposadr[jy] != m->jnt_qposadr[jx] + 1)
       throw Error("predator_prey model: " + name + " needs two consecutive slide joints");
     qadr_.push_back(m->jnt_qposadr[jx]);
     dadr_.push_back(m->jnt_dofadr[jx]);
-    const int ax = physics::require_id(m, mjOBJ_ACTUATOR, name + "_x");
-    const int ay = physics::require_id(m, mjOBJ_ACTUATOR, name + "_y");
-    if (ay != ax + 1) throw Error("predator_prey model: " + name + " needs consecutive x, y motors");
-    act_.push_back(ax);
     const int g = physics::require_id(m, mjOBJ_GEOM, name);
     radius_.push_back(m->geom_size[3 * g]);
-    const int b = m->geom_bodyid[g];
-    accel_.push_back(m->actuator_gear[6 * ax] / m->body_mass[b]);
-    max_speed_.push_back(custom_numeric(m, is_prey ? "prey_max_speed" : "predator_max_speed") *
-                         (is_prey ? config_.prey_speed : 1.0));
+    mass_.push_back(m->body_mass[m->geom_bodyid[g]]);
+    accel_.push_back(custom_numeric(m, prey ? "prey_accel" : "predator_accel"));
+    max_speed_.push_back(custom_numeric(m, prey ? "prey_max_speed" : "predator_max_speed"));
   }
-  for (int k = 0; k < config_.n_obstacles; ++k) {
+  for (int k = 0; k < nl; ++k) {
     const int b = physics::require_id(m, mjOBJ_BODY, "obstacle" + std::to_string(k));
-    obstacle_mocap_.push_back(m->body_mocapid[b]);
+    landmark_mocap_.push_back(m->body_mocapid[b]);
     radius_.push_back(m->geom_size[3 * m->body_geomadr[b]]);
   }
-  arena_ = custom_numeric(m, "arena_half_width");
 
-  const int obs = 4 + 2 * config_.n_obstacles + 2 * config_.n_predators + 2;
+  pred_obs_ = 4 + 2 * nl + 2 * (n_agents_ - 1) + 2 * ng;
+  prey_obs_ = pred_obs_ - 2;
+  obs_offset_.resize(static_cast<std::size_t>(n_agents_));
+  std::size_t off = 0;
+  for (int i = 0; i < n_agents_; ++i) {
+    obs_offset_[static_cast<std::size_t>(i)] = off;
+    off += static_cast<std::size_t>(world_obs_size(i));
+  }
+  wobs_.assign(off, 0.0);
+  wrew_.assign(static_cast<std::size_t>(n_agents_), 0.0);
+  u_.assign(2 * static_cast<std::size_t>(n_agents_), 0.0);
+  box_.assign(2 * static_cast<std::size_t>(na), 0.0f);
+
   const float inf = std::numeric_limits<float>::infinity();
-  BoxSpace space{std::vector<float>(static_cast<std::size_t>(obs), -inf),
-                 std::vector<float>(static_cast<std::size_t>(obs), inf)};
-  init_buffers(config_.n_predators, std::move(space),
-               config_.control == physics::Control::kContinuous
-                   ? physics::actuator_box(m, act_[0], 2, kFamily)
-                   : ActionSpace{{adapter::kParticleActions}, {}, {}});
-  controls_.assign(static_cast<std::size_t>(2 * config_.n_predators), 0.0f);
-  placed_.reserve(static_cast<std::size_t>(3 * (entities_ + config_.n_obstacles)));
-  reset();
+  BoxSpace box{std::vector<float>(static_cast<std::size_t>(pred_obs_), -inf),
+               std::vector<float>(static_cast<std::size_t>(pred_obs_), inf)};
+  ActionSpace space;
+  if (config_.control == physics::Control::kContinuous) {
+    space.low = {-1.0f, -1.0f};  // MPE's u per axis; the force is accel * u
+    space.high = {1.0f, 1.0f};
+  } else {
+    space.nvec = {kActions};
+  }
+  init_buffers(na, std::move(box), std::move(space));
+  builtin_prey_ = make_prey_policy(config_.prey, prey_layout());
+  reset(0);
 }
 
 void MjPredatorPreyEnv::seed(std::uint64_t s) { rng_.reseed(s); }
 
-double MjPredatorPreyEnv::pos(int e, int axis) const { return data_->qpos[qadr_[static_cast<std::size_t>(e)] + axis]; }
-double MjPredatorPreyEnv::vel(int e, int axis) const { return data_->qvel[dadr_[static_cast<std::size_t>(e)] + axis]; }
-double MjPredatorPreyEnv::obstacle_pos(int k, int axis) const {
-  return data_->mocap_pos[3 * obstacle_mocap_[static_cast<std::size_t>(k)] + axis];
+double MjPredatorPreyEnv::pos(int i, int axis) const { return data_->qpos[qadr_[static_cast<std::size_t>(i)] + axis]; }
+double MjPredatorPreyEnv::vel(int i, int axis) const { return data_->qvel[dadr_[static_cast<std::size_t>(i)] + axis]; }
+double MjPredatorPreyEnv::landmark_pos(int k, int axis) const {
+  return data_->mocap_pos[3 * landmark_mocap_[static_cast<std::size_t>(k)] + axis];
 }
-double MjPredatorPreyEnv::radius(int e) const { return radius_[static_cast<std::size_t>(e)]; }
 
+void MjPredatorPreyEnv::entity_xy(int e, double* out) const {
+  for (int a = 0; a < 2; ++a) out[a] = e < n_agents_ ? pos(e, a) : landmark_pos(e - n_agents_, a);
+}
+
+// simple_tag reset_world: agents uniform(-1, +1, 2), zero velocity; then
+// landmarks uniform(-0.9, +0.9, 2); the port's draws in the port's order.
 void MjPredatorPreyEnv::reset() {
   mjModel* m = model_.get();
   mjData* d = data_.get();
   mj_resetData(m, d);
-  // simple_tag reset_world: landmarks uniform in [-0.9, 0.9]^2, agents in
-  // [-1, 1]^2, at rest. Unlike MPE, a draw that overlaps an earlier body is
-  // drawn again (MuJoCo would resolve a deep overlap with a violent push).
-  std::vector<double>& placed_xy = placed_;  // x, y, radius of bodies placed so far
-  placed_xy.clear();
-  auto draw = [&](double half, double r, double* out) {
-    for (int attempt = 0;; ++attempt) {
-      const double x = half * (2.0 * rng_.uniform() - 1.0);
-      const double y = half * (2.0 * rng_.uniform() - 1.0);
-      bool free = true;
-      for (std::size_t j = 0; j < placed_xy.size(); j += 3) {
-        const double dx = x - placed_xy[j], dy = y - placed_xy[j + 1], rr = r + placed_xy[j + 2];
-        free = free && dx * dx + dy * dy > rr * rr;
-      }
-      if (free || attempt == 1000) {
-        out[0] = x;
-        out[1] = y;
-        placed_xy.insert(placed_xy.end(), {x, y, r});
-        return;
-      }
-    }
-  };
-  for (int k = 0; k < config_.n_obstacles; ++k)
-    draw(0.9, radius(entities_ + k), d->mocap_pos + 3 * obstacle_mocap_[static_cast<std::size_t>(k)]);
-  for (int e = 0; e < entities_; ++e) draw(1.0, radius(e), d->qpos + qadr_[static_cast<std::size_t>(e)]);
+  for (int e = 0; e < n_entities_; ++e) {
+    const double lim = e < n_agents_ ? 1.0 : 0.9;
+    double* p = e < n_agents_ ? d->qpos + qadr_[static_cast<std::size_t>(e)]
+                              : d->mocap_pos + 3 * landmark_mocap_[static_cast<std::size_t>(e - n_agents_)];
+    for (int k = 0; k < 2; ++k) p[k] = -lim + (lim - -lim) * rng_.uniform();
+  }
   mj_forward(m, d);
-  steps_ = 0;
-  caught_ = false;
+  step_ = 0;
+  std::fill(wrew_.begin(), wrew_.end(), 0.0);
   std::fill(rewards_mut(), rewards_mut() + num_agents(), 0.0f);
   set_done(false);
   set_truncated(false);
   write_observations();
 }
 
-void MjPredatorPreyEnv::apply_controls(int e, double ux, double uy) {
-  const double vx = vel(e, 0), vy = vel(e, 1);
-  const double speed2 = vx * vx + vy * vy;
-  const double vmax = max_speed_[static_cast<std::size_t>(e)];
-  if (speed2 > vmax * vmax) {
-    // Speed governor: no push along the motion while over the cap.
-    const double along = ux * vx + uy * vy;
-    if (along > 0.0) {
-      ux -= along * vx / speed2;
-      uy -= along * vy / speed2;
+void MjPredatorPreyEnv::prey_actions() {
+  const int na = config_.num_adversaries;
+  PreyPolicy* policy = prey_policy_ ? prey_policy_.get() : builtin_prey_.get();
+  for (int k = 0; k < config_.num_good; ++k) {
+    const int i = na + k;
+    int a = 0;
+    if (policy) {
+      a = policy->act(k, world_obs(i), prey_obs_, rng_);
+      if (a < 0 || a >= kActions)
+        throw Error(std::string(kFamily) + ": the prey policy chose action " + std::to_string(a) + " for prey " +
+                    std::to_string(k) + " (valid 0.." + std::to_string(kActions - 1) + ")");
     }
+    // environment.py _set_action, one-hot: u = (a[1] - a[2], a[3] - a[4]).
+    u_[2 * static_cast<std::size_t>(i)] = 0.0 + ((a == 1 ? 1.0 : 0.0) - (a == 2 ? 1.0 : 0.0));
+    u_[2 * static_cast<std::size_t>(i) + 1] = 0.0 + ((a == 3 ? 1.0 : 0.0) - (a == 4 ? 1.0 : 0.0));
   }
-  const double scale = e == config_.n_predators ? config_.prey_speed : 1.0;
-  mjData* d = data_.get();
-  const int a = act_[static_cast<std::size_t>(e)];
-  d->ctrl[a] = std::clamp(ux * scale, -1.0, 1.0);
-  d->ctrl[a + 1] = std::clamp(uy * scale, -1.0, 1.0);
-}
-
-void MjPredatorPreyEnv::prey_controls(double* u) const {
-  const int p = config_.n_predators;
-  const double px = pos(p, 0), py = pos(p, 1);
-  double fx = 0.0, fy = 0.0;
-  for (int i = 0; i < p; ++i) {
-    const double dx = px - pos(i, 0), dy = py - pos(i, 1);
-    const double d2 = std::max(dx * dx + dy * dy, 1e-6);
-    fx += dx / d2;
-    fy += dy / d2;
-  }
-  // Border push: 1 / gap, pointing inwards, from each of the four edges.
-  const double margin = 0.05;
-  fx += 1.0 / std::max(arena_ + px, margin) - 1.0 / std::max(arena_ - px, margin);
-  fy += 1.0 / std::max(arena_ + py, margin) - 1.0 / std::max(arena_ - py, margin);
-  const double n = std::hypot(fx, fy);
-  if (n < 1e-12) {
-    u[0] = u[1] = 0.0;
-  } else {
-    u[0] = fx / n;
-    u[1] = fy / n;
-  }
-}
-
-int MjPredatorPreyEnv::touching_predators() const {
-  const int p = config_.n_predators;
-  int n = 0;
-  for (int i = 0; i < p; ++i) {
-    const double dx = pos(i, 0) - pos(p, 0), dy = pos(i, 1) - pos(p, 1);
-    const double r = radius(i) + radius(p);
-    if (dx * dx + dy * dy <= r * r) ++n;
-  }
-  return n;
-}
-
-void MjPredatorPreyEnv::advance(const float* u) {
-  mjModel* m = model_.get();
-  mjData* d = data_.get();
-  caught_ = false;
-  for (int s = 0; s < substeps_; ++s) {
-    for (int i = 0; i < config_.n_predators; ++i) apply_controls(i, u[2 * i], u[2 * i + 1]);
-    double pu[2];
-    prey_controls(pu);
-    apply_controls(config_.n_predators, pu[0], pu[1]);
-    mj_step(m, d);
-    if (touching_predators() >= 2) caught_ = true;
-  }
-  ++steps_;
-  float* r = rewards_mut();
-  for (int i = 0; i < config_.n_predators; ++i) {
-    double pen = border_penalty(pos(i, 0), arena_) + border_penalty(pos(i, 1), arena_);
-    r[i] = static_cast<float>((caught_ ? 1.0 : 0.0) - config_.boundary_penalty * pen);
-  }
-  // max_cycles is a time limit (PettingZoo's truncation): the episode ends
-  // without a terminal state, so learners bootstrap it; done stays false.
-  set_done(false);
-  set_truncated(steps_ >= config_.max_cycles);
-  write_observations();
 }
 
 void MjPredatorPreyEnv::step_discrete(const int* actions) {
-  if (truncated()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
-  for (int i = 0; i < config_.n_predators; ++i) {
+  const int na = config_.num_adversaries;
+  for (int i = 0; i < na; ++i)
+    if (actions[i] < 0 || actions[i] >= kActions)
+      throw Error(std::string(kFamily) + ": action of agent " + std::to_string(i) + " is out of range: " +
+                  std::to_string(actions[i]) + " (valid 0.." + std::to_string(kActions - 1) + ")");
+  for (int i = 0; i < na; ++i) {
     const int a = actions[i];
-    if (a < 0 || a >= adapter::kParticleActions)
-      throw Error(std::string(kFamily) + ": action of agent " + std::to_string(i) + " must be in [0, 4], got " +
-                  std::to_string(a));
-    adapter::particle_controls(a, controls_.data() + 2 * i);
+    u_[2 * static_cast<std::size_t>(i)] = 0.0 + ((a == 1 ? 1.0 : 0.0) - (a == 2 ? 1.0 : 0.0));
+    u_[2 * static_cast<std::size_t>(i) + 1] = 0.0 + ((a == 3 ? 1.0 : 0.0) - (a == 4 ? 1.0 : 0.0));
   }
-  advance(controls_.data());
+  prey_actions();
+  advance();
 }
 
-void MjPredatorPreyEnv::step_box(const float* controls) {
-  if (truncated()) throw Error(std::string(kFamily) + ": step after the episode ended; call reset");
-  clip_to_box(controls, controls_.data());
-  advance(controls_.data());
+void MjPredatorPreyEnv::step_box(const float* actions) {
+  // Clipped to the Box [-1, 1]^2; NaN or infinity throws naming agent and component.
+  clip_to_box(actions, box_.data());
+  for (std::size_t k = 0; k < box_.size(); ++k) u_[k] = static_cast<double>(box_[k]);
+  prey_actions();
+  advance();
 }
 
+void MjPredatorPreyEnv::advance() {
+  mjModel* m = model_.get();
+  mjData* d = data_.get();
+  const double h = m->opt.timestep;
+  // MPE's velocity update without contact forces (core.py integrate_state
+  // with p_force = accel * u): damping, the action force, the speed clip.
+  // The generalized force that makes the first substep reach it.
+  mju_zero(d->qfrc_applied, m->nv);
+  for (int i = 0; i < n_agents_; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    const double* v = d->qvel + dadr_[ui];
+    const double s = accel_[ui], mass = mass_[ui];
+    double w[2];
+    for (int k = 0; k < 2; ++k) {
+      const double f = u_[2 * ui + static_cast<std::size_t>(k)] * s + 0.0;
+      w[k] = v[k] * (1 - damping_);
+      w[k] += (f / mass) * dt_;
+    }
+    const double speed = std::sqrt(w[0] * w[0] + w[1] * w[1]);
+    if (speed > max_speed_[ui]) {
+      w[0] = w[0] / speed * max_speed_[ui];
+      w[1] = w[1] / speed * max_speed_[ui];
+    }
+    for (int k = 0; k < 2; ++k) d->qfrc_applied[dadr_[ui] + k] = mass * (w[k] - v[k]) / h;
+  }
+  mj_step(m, d);
+  mju_zero(d->qfrc_applied, m->nv);
+  for (int s = 1; s < substeps_; ++s) mj_step(m, d);
+  ++step_;
+  write_rewards();
+  write_observations();
+  set_done(false);
+  set_truncated(step_ >= config_.max_cycles);
+}
+
+// simple_tag is_collision: centre distance below the sum of radii.
+bool MjPredatorPreyEnv::is_collision(int a, int b) const {
+  double pa[2], pb[2];
+  entity_xy(a, pa);
+  entity_xy(b, pb);
+  const double dx = pa[0] - pb[0], dy = pa[1] - pb[1];
+  const double dist = std::sqrt(dx * dx + dy * dy);
+  return dist < radius(a) + radius(b);
+}
+
+// The port's rewards (sim/mpe/simple_tag.cpp write_rewards).
+void MjPredatorPreyEnv::write_rewards() {
+  const int na = config_.num_adversaries, n = n_agents_;
+  int pairs = 0, caught = 0;
+  for (int g = na; g < n; ++g) {
+    int touching = 0;
+    for (int a = 0; a < na; ++a) touching += is_collision(g, a) ? 1 : 0;
+    pairs += touching;
+    caught += touching >= 2 ? 1 : 0;
+    double r = 0.0;
+    for (int t = 0; t < touching; ++t) r -= 10;
+    r -= MpeSimpleTagEnv::bound(std::fabs(pos(g, 0)));
+    r -= MpeSimpleTagEnv::bound(std::fabs(pos(g, 1)));
+    wrew_[static_cast<std::size_t>(g)] = r;
+  }
+  float* out = rewards_mut();
+  for (int a = 0; a < na; ++a) {
+    double r = 0.0;
+    if (config_.reward == MpeReward::kDense) {
+      for (int t = 0; t < pairs; ++t) r += 10;
+    } else {
+      r = static_cast<double>(caught);
+      r -= MpeSimpleTagEnv::bound(std::fabs(pos(a, 0)));
+      r -= MpeSimpleTagEnv::bound(std::fabs(pos(a, 1)));
+    }
+    wrew_[static_cast<std::size_t>(a)] = r;
+    out[a] = static_cast<float>(r);
+  }
+}
+
+// simple_tag observation of every agent; the predators' also as floats.
 void MjPredatorPreyEnv::write_observations() {
-  const int p = config_.n_predators;
-  for (int i = 0; i < p; ++i) {
-    float* o = obs_mut(i);
-    const double x = pos(i, 0), y = pos(i, 1);
-    *o++ = static_cast<float>(vel(i, 0));
-    *o++ = static_cast<float>(vel(i, 1));
-    *o++ = static_cast<float>(x);
-    *o++ = static_cast<float>(y);
-    for (int k = 0; k < config_.n_obstacles; ++k) {
-      *o++ = static_cast<float>(obstacle_pos(k, 0) - x);
-      *o++ = static_cast<float>(obstacle_pos(k, 1) - y);
+  const int na = config_.num_adversaries, n = n_agents_;
+  for (int i = 0; i < n; ++i) {
+    double* o = wobs_.data() + obs_offset_[static_cast<std::size_t>(i)];
+    const double px = pos(i, 0), py = pos(i, 1);
+    int m = 0;
+    o[m++] = vel(i, 0);
+    o[m++] = vel(i, 1);
+    o[m++] = px;
+    o[m++] = py;
+    for (int l = 0; l < config_.num_obstacles; ++l) {
+      o[m++] = landmark_pos(l, 0) - px;
+      o[m++] = landmark_pos(l, 1) - py;
     }
-    for (int e = 0; e <= p; ++e) {
-      if (e == i) continue;
-      *o++ = static_cast<float>(pos(e, 0) - x);
-      *o++ = static_cast<float>(pos(e, 1) - y);
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      o[m++] = pos(j, 0) - px;
+      o[m++] = pos(j, 1) - py;
     }
-    *o++ = static_cast<float>(vel(p, 0));
-    *o++ = static_cast<float>(vel(p, 1));
+    for (int j = na; j < n; ++j) {
+      if (j == i) continue;
+      o[m++] = vel(j, 0);
+      o[m++] = vel(j, 1);
+    }
+    if (i < na) {
+      float* f = obs_mut(i);
+      for (int k = 0; k < m; ++k) f[k] = static_cast<float>(o[k]);
+    }
   }
 }
 
 // ------------------------------------------------------------------- state
 
 json MjPredatorPreyEnv::state() const {
-  const mjModel* m = model_.get();
-  const mjData* d = data_.get();
-  json obstacles = json::array();
-  for (int k = 0; k < config_.n_obstacles; ++k) obstacles.push_back({obstacle_pos(k, 0), obstacle_pos(k, 1)});
-  return json{{"env", kFamily},
-              {"params", config_.to_json()},
-              {"steps", steps_},
-              {"time", d->time},
-              {"qpos", std::vector<double>(d->qpos, d->qpos + m->nq)},
-              {"qvel", std::vector<double>(d->qvel, d->qvel + m->nv)},
-              {"qacc_warmstart", std::vector<double>(d->qacc_warmstart, d->qacc_warmstart + m->nv)},
-              {"obstacles", obstacles}};
+  json s = json::object();
+  s["env"] = kFamily;
+  s["params"] = config_.to_json();
+  s["step"] = step_;
+  json agents = json::array();
+  for (int i = 0; i < n_agents_; ++i)
+    agents.push_back(json{{"p_pos", {pos(i, 0), pos(i, 1)}}, {"p_vel", {vel(i, 0), vel(i, 1)}}});
+  s["agents"] = std::move(agents);
+  json landmarks = json::array();
+  for (int l = 0; l < config_.num_obstacles; ++l)
+    landmarks.push_back(json{{"p_pos", {landmark_pos(l, 0), landmark_pos(l, 1)}}});
+  s["landmarks"] = std::move(landmarks);
+  return s;
 }
-
-namespace {
-
-std::vector<double> read_vector(const json& s, const char* key, int n) {
-  if (!s.contains(key)) throw Error(std::string(kFamily) + " state: missing \"" + key + "\"");
-  const json& v = s.at(key);
-  if (!v.is_array() || static_cast<int>(v.size()) != n)
-    throw Error(std::string(kFamily) + " state: \"" + key + "\" must be a list of " + std::to_string(n) +
-                " numbers, got " + v.dump().substr(0, 80));
-  std::vector<double> out;
-  for (const auto& x : v) {
-    if (!x.is_number() || !std::isfinite(x.get<double>()))
-      throw Error(std::string(kFamily) + " state: \"" + key + "\" holds a non-number " + x.dump());
-    out.push_back(x.get<double>());
-  }
-  return out;
-}
-
-}  // namespace
 
 void MjPredatorPreyEnv::set_state(const json& s) {
-  if (!s.is_object()) throw Error(std::string(kFamily) + " state: expected an object");
-  for (auto it = s.begin(); it != s.end(); ++it) {
-    static const char* keys[] = {"env", "params", "steps", "time", "qpos", "qvel", "qacc_warmstart", "obstacles"};
-    if (std::find_if(std::begin(keys), std::end(keys), [&](const char* k) { return it.key() == k; }) ==
-        std::end(keys))
-      throw Error(std::string(kFamily) + " state: unknown key \"" + it.key() + "\"");
+  const std::string ctx = std::string(kFamily) + " state: ";
+  if (!s.is_object()) throw Error(ctx + "must be an object, got " + std::string(s.type_name()));
+  std::string known;
+  for (const char* k : kStateKeys) known += (known.empty() ? "" : ", ") + std::string(k);
+  for (auto it = s.begin(); it != s.end(); ++it)
+    if (std::none_of(std::begin(kStateKeys), std::end(kStateKeys), [&](const char* k) { return it.key() == k; }))
+      throw Error(ctx + "unknown key " + quoted(it.key()) + " (known: " + known + ")");
+  for (const char* k : kStateKeys)
+    if (!s.contains(k)) throw Error(ctx + "missing field " + quoted(k));
+  if (!s["env"].is_string() || s["env"].get<std::string>() != kFamily)
+    throw Error(ctx + "\"env\" must be \"" + kFamily + "\", got " + s["env"].dump());
+  check_state_params(ctx, config_.to_json(), MjPredatorPreyConfig::from_json(s["params"]).to_json());
+  const std::optional<int> step = json_integer<int>(s["step"]);
+  if (!step || *step < 0) throw Error(ctx + "\"step\" must be a non-negative integer, got " + s["step"].dump());
+
+  const auto na = static_cast<std::size_t>(n_agents_);
+  std::vector<double> p(2 * na), v(2 * na), lm(2 * static_cast<std::size_t>(config_.num_obstacles));
+  const json& ja = s["agents"];
+  if (!ja.is_array() || static_cast<int>(ja.size()) != n_agents_)
+    throw Error(ctx + "\"agents\" must be a list of " + std::to_string(n_agents_) + " agents (" +
+                std::to_string(config_.num_adversaries) + " predators, then " + std::to_string(config_.num_good) +
+                " prey), got " + (ja.is_array() ? std::to_string(ja.size()) + " entries" : ja.dump()));
+  for (std::size_t i = 0; i < na; ++i) {
+    const std::string name = "agents[" + std::to_string(i) + "]";
+    check_keys(ja[i], ctx, name, {"p_pos", "p_vel"});
+    read_vec2(ja[i]["p_pos"], ctx, name + ".p_pos", p.data() + 2 * i);
+    read_vec2(ja[i]["p_vel"], ctx, name + ".p_vel", v.data() + 2 * i);
   }
-  if (!s.contains("env") || s.at("env") != kFamily)
-    throw Error(std::string(kFamily) + " state: \"env\" must be \"" + kFamily + "\"");
-  if (s.contains("params") && MjPredatorPreyConfig::from_json(s.at("params")).to_json() != config_.to_json())
-    throw Error(std::string(kFamily) + " state: \"params\" differ from this environment's");
-  const mjModel* m = model_.get();
-  if (!s.contains("steps") || !s.at("steps").is_number_integer())
-    throw Error(std::string(kFamily) + " state: \"steps\" must be an integer");
-  const int steps = s.at("steps").get<int>();
-  if (steps < 0 || steps > config_.max_cycles)
-    throw Error(std::string(kFamily) + " state: \"steps\" must be in [0, " + std::to_string(config_.max_cycles) +
-                "], got " + std::to_string(steps));
-  if (!s.contains("time") || !s.at("time").is_number())
-    throw Error(std::string(kFamily) + " state: \"time\" must be a number");
-  const auto qpos = read_vector(s, "qpos", m->nq);
-  const auto qvel = read_vector(s, "qvel", m->nv);
-  const auto warm = read_vector(s, "qacc_warmstart", m->nv);
-  if (!s.contains("obstacles") || !s.at("obstacles").is_array() ||
-      static_cast<int>(s.at("obstacles").size()) != config_.n_obstacles)
-    throw Error(std::string(kFamily) + " state: \"obstacles\" must list " + std::to_string(config_.n_obstacles) +
-                " [x, y] pairs");
-  std::vector<std::vector<double>> obst;
-  for (const auto& o : s.at("obstacles")) {
-    if (!o.is_array() || o.size() != 2 || !o[0].is_number() || !o[1].is_number())
-      throw Error(std::string(kFamily) + " state: obstacle must be [x, y], got " + o.dump());
-    obst.push_back({o[0].get<double>(), o[1].get<double>()});
+  const json& jl = s["landmarks"];
+  if (!jl.is_array() || static_cast<int>(jl.size()) != config_.num_obstacles)
+    throw Error(ctx + "\"landmarks\" must be a list of " + std::to_string(config_.num_obstacles) +
+                " landmarks, got " + (jl.is_array() ? std::to_string(jl.size()) + " entries" : jl.dump()));
+  for (std::size_t l = 0; l < lm.size() / 2; ++l) {
+    const std::string name = "landmarks[" + std::to_string(l) + "]";
+    check_keys(jl[l], ctx, name, {"p_pos"});
+    read_vec2(jl[l]["p_pos"], ctx, name + ".p_pos", lm.data() + 2 * l);
   }
+
+  // Commit.
+  mjModel* m = model_.get();
   mjData* d = data_.get();
   mj_resetData(m, d);
-  d->time = s.at("time").get<double>();
-  std::copy(qpos.begin(), qpos.end(), d->qpos);
-  std::copy(qvel.begin(), qvel.end(), d->qvel);
-  for (int k = 0; k < config_.n_obstacles; ++k)
-    for (int a = 0; a < 2; ++a)
-      d->mocap_pos[3 * obstacle_mocap_[static_cast<std::size_t>(k)] + a] = obst[static_cast<std::size_t>(k)][static_cast<std::size_t>(a)];
+  for (std::size_t i = 0; i < na; ++i)
+    for (int k = 0; k < 2; ++k) {
+      d->qpos[qadr_[i] + k] = p[2 * i + static_cast<std::size_t>(k)];
+      d->qvel[dadr_[i] + k] = v[2 * i + static_cast<std::size_t>(k)];
+    }
+  for (std::size_t l = 0; l < lm.size() / 2; ++l)
+    for (int k = 0; k < 2; ++k) d->mocap_pos[3 * landmark_mocap_[l] + k] = lm[2 * l + static_cast<std::size_t>(k)];
   mj_forward(m, d);
-  // mj_forward overwrote the warmstart; the next step must start from the saved one
-  std::copy(warm.begin(), warm.end(), d->qacc_warmstart);
-  steps_ = steps;
-  caught_ = false;
+  step_ = *step;
+  std::fill(wrew_.begin(), wrew_.end(), 0.0);
   std::fill(rewards_mut(), rewards_mut() + num_agents(), 0.0f);
   set_done(false);
-  set_truncated(steps_ >= config_.max_cycles);
+  set_truncated(false);
   write_observations();
 }
 

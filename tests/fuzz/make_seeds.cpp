@@ -98,7 +98,8 @@ void from_examples() {
     for (const auto& id : f.examples) {
       seed("env_id", id);
       const bool physics = f.family.rfind("mj-", 0) == 0;
-      auto env = seac::sim::make_env(id);
+      // The physics predator-prey's default prey needs models/prey/trained.json.
+      auto env = f.family == "mj-predator-prey" ? seac::sim::make_env(id, {"prey=random"}) : seac::sim::make_env(id);
       env->reset(3);
       for (int t = 0; t < (physics ? 3 : 12); ++t) {
         const auto a = random_actions(*env, rng);
@@ -157,7 +158,7 @@ void configs() {
   c.time_limit = 500;
   c.preset = "rware-tiny-2ag";
   seed("train_config", c.to_json().dump(1));
-  c.env_id = "mj-predator-prey-v0";
+  c.env_id = "mj-predator-prey-v1";
   c.env_args = {};
   seed("train_config", c.to_json().dump());
 }

@@ -90,7 +90,7 @@ def test_torchscript_export_matches_the_cpp_learner(run_dir, tmp_path):
 
 def test_continuous_policy_acts_as_seac_eval(tmp_path):
     run = seac.train(tmp_path / "pp", preset="mj-pp-continuous", steps=2000, seed=5,
-                     sets={"eval_interval": 1000, "eval_episodes": 2})
+                     sets={"eval_interval": 1000, "eval_episodes": 2}, env_args={"prey": "random"})
     episodes, seed = 4, 777
     cli = subprocess.run([seac.SEAC_BINARY, "eval", str(run), "--episodes", str(episodes), "--seed", str(seed),
                           "--json"], capture_output=True, text=True, check=True)

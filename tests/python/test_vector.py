@@ -126,7 +126,7 @@ def test_bench_script_prints_a_figure_per_task(capsys):
 def test_continuous_worlds_take_float_actions():
     # control=continuous: a Box action space, float32 actions without a copy,
     # clipped to the Box, NaN refused naming agent and component.
-    env = seac.make("mj-predator-prey-v0", control="continuous")
+    env = seac.make("mj-predator-prey-v1", control="continuous", prey="random")
     box = env.action_space[0]
     assert box.shape == (2,) and np.all(box.low == -1) and np.all(box.high == 1)
     env.reset(seed=3)
@@ -136,8 +136,8 @@ def test_continuous_worlds_take_float_actions():
     with pytest.raises(ValueError, match="control 1 of agent 2 is NaN"):
         env.step(np.array([[0, 0], [0, 0], [0, np.nan]], dtype=np.float32))
 
-    venv = seac.vector("mj-predator-prey-v0", num_envs=3, seed=4, control="continuous")
-    twin = seac.vector("mj-predator-prey-v0", num_envs=3, seed=4, control="continuous")
+    venv = seac.vector("mj-predator-prey-v1", num_envs=3, seed=4, control="continuous", prey="random")
+    twin = seac.vector("mj-predator-prey-v1", num_envs=3, seed=4, control="continuous", prey="random")
     for _ in range(30):
         a = venv.sample_actions()
         assert a.dtype == np.float32 and a.shape == (3, 3, 2)

@@ -81,7 +81,7 @@ TEST_CASE("seac render --native-size uses upstream's window size", "[render][cli
   const auto info = seac::render::probe_video(mp4);
   CHECK(info.width == 312);
   CHECK(info.height == 344);
-  const Run bad = run("render --env mj-predator-prey-v0 --native-size --out " + mp4);
+  const Run bad = run("render --env mj-predator-prey-v1 --env-arg prey=random --native-size --out " + mp4);
   CHECK(bad.status != 0);
   CHECK_THAT(bad.out, Catch::Contains("no upstream window size"));
 }
@@ -201,7 +201,7 @@ TEST_CASE("seac view: keyboard play steps the selected agent as upstream's human
 TEST_CASE("seac view shows a MuJoCo world through OSMesa in a GLFW window", "[render][cli][viewer]") {
   TempDir dir("view_mj");
   const std::string shot = (dir.path / "mj.png").string();
-  const Run r = run_view("--env mj-predator-prey-v0 --random --step-hz 0 --frames-limit 4 --camera top --width 200 "
+  const Run r = run_view("--env mj-predator-prey-v1 --env-arg prey=random --random --step-hz 0 --frames-limit 4 --camera top --width 200 "
                          "--height 160 --screenshot " + shot);
   INFO(r.out);
   REQUIRE(r.status == 0);
@@ -230,7 +230,8 @@ TEST_CASE("seac view plays a continuous policy, and the keyboard drives continuo
           "[render][cli][viewer][continuous]") {
   TempDir dir("view_cont");
   const std::string run_dir = (dir.path / "run").string();
-  const Run t = run("train --preset mj-pp-continuous --steps 400 --set eval_episodes=0 --quiet --out " + run_dir);
+  const Run t = run("train --preset mj-pp-continuous --env-arg prey=random --steps 400 --set eval_episodes=0 --quiet "
+                    "--out " + run_dir);
   INFO(t.out);
   REQUIRE(t.status == 0);
   const Run r = run_view("--checkpoint " + run_dir + " --step-hz 0 --frames-limit 5 --width 160 --height 120");
@@ -238,7 +239,8 @@ TEST_CASE("seac view plays a continuous policy, and the keyboard drives continuo
   REQUIRE(r.status == 0);
   CHECK_THAT(r.out, Catch::Contains("5 frames shown, 5 steps"));
   // Keyboard play: the arrow keys' MPE forces, as Box actions.
-  const Run k = run_view("--env mj-predator-prey-v0 --env-arg control=continuous --keys right,up,tab,left "
+  const Run k = run_view("--env mj-predator-prey-v1 --env-arg prey=random --env-arg control=continuous "
+                         "--keys right,up,tab,left "
                          "--frames-limit 6 --width 160 --height 120");
   INFO(k.out);
   REQUIRE(k.status == 0);

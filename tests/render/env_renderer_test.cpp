@@ -16,8 +16,8 @@
 namespace fs = std::filesystem;
 
 TEST_CASE("predator-prey frames follow the simulation and leave it unchanged", "[render][mujoco]") {
-  auto env = seac::sim::make_env("mj-predator-prey-v0");
-  auto twin = seac::sim::make_env("mj-predator-prey-v0");
+  auto env = seac::sim::make_env("mj-predator-prey-v1", {"prey=random"});
+  auto twin = seac::sim::make_env("mj-predator-prey-v1", {"prey=random"});
   env->reset(5);
   twin->reset(5);
   seac::render::RenderOptions ro;
@@ -51,7 +51,7 @@ TEST_CASE("predator-prey frames follow the simulation and leave it unchanged", "
 TEST_CASE("a recorded predator-prey episode has a frame per step", "[render][mujoco][record]") {
   const fs::path dir = fs::temp_directory_path() / ("seac_mj_record_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  auto env = seac::sim::make_env("mj-predator-prey-v0");
+  auto env = seac::sim::make_env("mj-predator-prey-v1", {"prey=random"});
   seac::render::RecordOptions o;
   o.render.width = 128;
   o.render.height = 96;
@@ -70,7 +70,7 @@ TEST_CASE("a recorded predator-prey episode has a frame per step", "[render][muj
 TEST_CASE("a continuous world records with random Box actions", "[render][mujoco][record]") {
   const fs::path dir = fs::temp_directory_path() / ("seac_mj_record_box_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  auto env = seac::sim::make_env("mj-predator-prey-v0", {"control=continuous"});
+  auto env = seac::sim::make_env("mj-predator-prey-v1", {"prey=random", "control=continuous"});
   REQUIRE_FALSE(env->action_space().discrete());
   seac::render::RecordOptions o;
   o.render.width = 64;

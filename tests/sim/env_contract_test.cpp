@@ -93,8 +93,8 @@ std::vector<Case> contract_cases() {
   // Variants the examples do not cover, and the physics worlds in both control modes.
   cases.push_back({"Foraging-grid-3s-9x9-3p-3f-coop-v3", {}});
   cases.push_back({"rware-imgdict-Nd-tiny-3ag-v2", {}});
-  cases.push_back({"mj-predator-prey-v0", {}});
-  cases.push_back({"mj-predator-prey-v0", {"control=continuous"}});
+  cases.push_back({"mj-predator-prey-v1", {"prey=random"}});
+  cases.push_back({"mj-predator-prey-v1", {"prey=scripted", "control=continuous"}});
   cases.push_back({"mj-rware-tiny-2ag-v0", {}});
   cases.push_back({"mj-rware-tiny-2ag-v0", {"control=continuous"}});
   cases.push_back({"mpe-simple-tag-v0", {}});

@@ -11,9 +11,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/learner.h"
+#include "sim/mpe/prey.h"
+#include "sim/mpe/simple_tag.h"
+#include "sim/registry.h"
 #include "tests/train/test_util.h"
 #include "train/metrics.h"
 #include "train/presets.h"
+#include "train/trainer.h"
 
 namespace fs = std::filesystem;
 using seac::train::test::slurp;
@@ -203,7 +208,8 @@ TEST_CASE("seac train refuses --set algo (the algorithm is --algo)", "[train][cl
 TEST_CASE("continuous control end to end: train, resume, eval, eval on another world, render, video, bench",
           "[train][cli][continuous]") {
   TempDir dir;
-  const std::string base = " --preset mj-pp-continuous --seed 2 --set log_interval=400 --set eval_interval=2000"
+  const std::string base = " --preset mj-pp-continuous --env-arg prey=random --seed 2 --set log_interval=400"
+                           " --set eval_interval=2000"
                            " --set eval_episodes=2 --set save_interval=1000 --quiet";
   const std::string full = dir / "full", part = dir / "part";
   REQUIRE(run_seac(dir, "train" + base + " --steps 4000 --video-every 4000 --out '" + full + "'").code == 0);
@@ -229,16 +235,18 @@ TEST_CASE("continuous control end to end: train, resume, eval, eval on another w
   CHECK(nlohmann::json::parse(again.out)["mean"] == j["mean"]);
 
   // The same world in discrete mode does not fit: one line naming both shapes.
-  r = run_seac(dir, "eval '" + full + "' --env mj-predator-prey-v0 --episodes 2");
+  r = run_seac(dir, "eval '" + full + "' --env mj-predator-prey-v1 --env-arg prey=random --episodes 2");
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("the policy (3 agents, 16 observation features, Box(2))") &&
                         Catch::Contains("the environment (3 agents, 16 observation features, Discrete(5))"));
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
   // A discrete policy's checkpoint does not load into the continuous world either.
   const std::string disc = dir / "disc";
-  REQUIRE(run_seac(dir, "train --env mj-predator-prey-v0 --steps 400 --set eval_episodes=0 --quiet --out '" +
+  REQUIRE(run_seac(dir, "train --env mj-predator-prey-v1 --env-arg prey=random --steps 400 --set eval_episodes=0 "
+                        "--quiet --out '" +
                             disc + "'").code == 0);
-  r = run_seac(dir, "eval '" + disc + "' --env mj-predator-prey-v0 --env-arg control=continuous --episodes 2");
+  r = run_seac(dir, "eval '" + disc +
+                        "' --env mj-predator-prey-v1 --env-arg prey=random --env-arg control=continuous --episodes 2");
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("Discrete(5))") && Catch::Contains("Box(2))"));
 
@@ -260,7 +268,64 @@ TEST_CASE("continuous control end to end: train, resume, eval, eval on another w
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("control must be \"discrete\" or \"continuous\", got \"analog\""));
 
-  r = run_seac(dir, "bench train --preset mj-pp-continuous --steps 400 --json");
+  r = run_seac(dir, "bench train --preset mj-pp-continuous --env-arg prey=random --steps 400 --json");
   REQUIRE(r.code == 0);
   CHECK(nlohmann::json::parse(r.out)["timesteps"] == 400);
+}
+
+TEST_CASE("seac export --actor writes a prey policy that computes the learner's logits", "[train][cli][export]") {
+  TempDir dir;
+  const std::string run = dir / "run";
+  REQUIRE(run_seac(dir, "train --env mpe-simple-tag-v0 --env-arg learners=all --env-arg reward=dense --algo iac"
+                        " --steps 2000 --set log_interval=400 --set eval_interval=2000 --set eval_episodes=2"
+                        " --set save_interval=1000 --quiet --out '" + run + "'")
+              .code == 0);
+  const std::string file = dir / "prey.json";
+  Result r = run_seac(dir, "export '" + run + "' --actor 3 --inputs 14 --out '" + file + "'");
+  REQUIRE(r.code == 0);
+  CHECK(r.out.find("agent 3") != std::string::npos);
+  seac::sim::MlpPrey prey(nlohmann::json::parse(slurp(file)), file);
+  REQUIRE(prey.obs_size() == 14);
+
+  // The learner on the padded observations of a learners=all world gives the
+  // same logits for the prey (agent 3) as the exported 14-input network.
+  seac::train::LoadedPolicy p = seac::train::load_policy(run);
+  auto env = seac::sim::make_env("mpe-simple-tag-v0", {"learners=all", "reward=dense"});
+  auto& tag = dynamic_cast<seac::sim::MpeSimpleTagEnv&>(*env);
+  std::vector<float> head(4 * 5), values(4);
+  const int acts[] = {1, 3, 0, 2};
+  for (int t = 0; t < 10; ++t) {
+    p.learner->forward_eval(env->obs_all(), 1, head.data(), values.data());
+    float z[5];
+    prey.logits(tag.world_obs(3), z);
+    for (int a = 0; a < 5; ++a) CHECK(z[a] == Approx(head[3 * 5 + a]).margin(1e-5));
+    env->step(acts);
+  }
+
+  // Bad requests: one line each, nothing written.
+  const std::string bad = dir / "bad.json";
+  r = run_seac(dir, "export '" + run + "' --actor 4 --out '" + bad + "'");
+  CHECK(r.code != 0);
+  CHECK(r.err.find("agent 4 is out of range") != std::string::npos);
+  r = run_seac(dir, "export '" + run + "' --actor 3 --inputs 17 --out '" + bad + "'");
+  CHECK(r.code != 0);
+  CHECK(r.err.find("--inputs must be in [1, 16]") != std::string::npos);
+  CHECK_FALSE(fs::exists(bad));
+  r = run_seac(dir, "export '" + run + "' --inputs 14 --out '" + bad + "'");
+  CHECK(r.code != 0);
+  CHECK(r.err.find("--actor") != std::string::npos);
+}
+
+TEST_CASE("seac train notes when every episode ends by the time limit with upstream's bootstrapping",
+          "[train][cli]") {
+  TempDir dir;
+  const std::string base = "train --env mpe-simple-tag-v0 --env-arg prey=random --steps 3000 --set log_interval=1000"
+                           " --set eval_interval=0 --set save_interval=3000 --quiet";
+  Result r = run_seac(dir, base + " --out '" + dir / "a" + "'");
+  REQUIRE(r.code == 0);
+  CHECK(r.err.find("all ended by the time limit") != std::string::npos);
+  CHECK(r.err.find("use_proper_time_limits=false") != std::string::npos);
+  r = run_seac(dir, base + " --set use_proper_time_limits=false --out '" + dir / "b" + "'");
+  REQUIRE(r.code == 0);
+  CHECK(r.err.find("time limit") == std::string::npos);
 }

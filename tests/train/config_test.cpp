@@ -31,7 +31,9 @@ TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config
     const Preset& c = find_preset(name);
     CHECK(c.env_args == std::vector<std::string>{"control=continuous"});
     CHECK(c.sets == std::vector<std::string>{"entropy_coef=0"});
-    auto env = seac::sim::make_env(c.env_id, c.env_args);
+    std::vector<std::string> args = c.env_args;
+    if (c.env_id.rfind("mj-predator-prey", 0) == 0) args.push_back("prey=random");  // the default needs the trained prey
+    auto env = seac::sim::make_env(c.env_id, args);
     CHECK_FALSE(env->action_space().discrete());
   }
   CHECK_THROWS_WITH(find_preset("lbf-10x10"), Catch::Contains("unknown preset 'lbf-10x10'") &&
@@ -185,7 +187,7 @@ TEST_CASE("config: --env gets SEAC's 25-step time limit for foraging and MPE ids
   o.steps = "1000";
   for (const auto& [id, limit] : std::vector<std::pair<std::string, int>>{
            {"Foraging-8x8-2p-2f-v3", 25}, {"mpe-simple-tag-v0", 25}, {"rware-tiny-2ag-v2", 0},
-           {"mj-predator-prey-v0", 0}}) {
+           {"mj-predator-prey-v1", 0}}) {
     INFO(id);
     o.env = id;
     o.time_limit = -1;

@@ -85,11 +85,11 @@ TEST_CASE("adapter: MPE's discrete particle actions", "[adapter]") {
   particle_controls(0, u);
   CHECK((u[0] == 0.0f && u[1] == 0.0f));
   particle_controls(1, u);
-  CHECK((u[0] == -1.0f && u[1] == 0.0f));
-  particle_controls(2, u);
   CHECK((u[0] == 1.0f && u[1] == 0.0f));
+  particle_controls(2, u);
+  CHECK((u[0] == -1.0f && u[1] == 0.0f));
   particle_controls(3, u);
-  CHECK((u[0] == 0.0f && u[1] == -1.0f));
-  particle_controls(4, u);
   CHECK((u[0] == 0.0f && u[1] == 1.0f));
+  particle_controls(4, u);
+  CHECK((u[0] == 0.0f && u[1] == -1.0f));
 }

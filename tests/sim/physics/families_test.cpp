@@ -19,7 +19,7 @@ using Catch::Matchers::Contains;
 using nlohmann::json;
 
 TEST_CASE("physics ids resolve through the registry", "[physics][registry]") {
-  auto pp = seac::sim::make_env("mj-predator-prey-v0");
+  auto pp = seac::sim::make_env("mj-predator-prey-v1", {"prey=random"});
   CHECK(pp->family() == "mj-predator-prey");
   CHECK(pp->num_agents() == 3);
   auto wh = seac::sim::make_env("mj-rware-tiny-4ag-v0");
@@ -31,11 +31,12 @@ TEST_CASE("physics ids resolve through the registry", "[physics][registry]") {
   CHECK(spec.params["request_queue_size"] == 1);
   CHECK(spec.params["shelf_rows"] == 2);
   CHECK_THROWS_WITH(seac::sim::parse_env_id("mj-rware-tiny-4ag-v0", {"wheels=4"}), Contains("wheels"));
-  CHECK_THROWS_WITH(seac::sim::parse_env_id("mj-predator-prey-v0", {"prey_speed=3"}), Contains("prey_speed"));
+  CHECK_THROWS_WITH(seac::sim::parse_env_id("mj-predator-prey-v1", {"prey_speed=3"}), Contains("prey_speed"));
   CHECK_THROWS_WITH(seac::sim::parse_env_id("mj-rware-tiny-4ag-v0", {"layout=\"x\""}), Contains("goal"));
   // overrides reach the physics
-  auto slow = seac::sim::make_env("mj-predator-prey-v0", {"prey_speed=0.25"});
-  CHECK(dynamic_cast<seac::sim::MjPredatorPreyEnv&>(*slow).config().prey_speed == 0.25);
+  auto slow = seac::sim::make_env("mj-predator-prey-v1", {"prey=random", "timestep=0.01"});
+  CHECK(dynamic_cast<seac::sim::MjPredatorPreyEnv&>(*slow).config().timestep == 0.01);
+  CHECK(dynamic_cast<seac::sim::MjPredatorPreyEnv&>(*slow).substeps() == 10);
   // a state file rebuilds the environment
   wh->reset(3);
   auto again = seac::sim::make_env_from_state(wh->state());
@@ -44,7 +45,7 @@ TEST_CASE("physics ids resolve through the registry", "[physics][registry]") {
 
 TEST_CASE("physics worlds in a vector env: auto reset and time limit", "[physics][registry]") {
   std::vector<std::unique_ptr<seac::sim::Env>> envs;
-  for (int i = 0; i < 2; ++i) envs.push_back(seac::sim::make_env("mj-predator-prey-v0"));
+  for (int i = 0; i < 2; ++i) envs.push_back(seac::sim::make_env("mj-predator-prey-v1", {"prey=random"}));
   seac::sim::VectorEnv v(std::move(envs), 0);
   v.reset(1);
   std::vector<int> actions(2 * 3, 2);
@@ -94,9 +95,10 @@ TEST_CASE("a malformed MJCF file gives MuJoCo's message", "[physics]") {
 TEST_CASE("every physics scene: a simulated minute of random actions, no warning, nothing leaves the world",
           "[physics]") {
   for (const char* id : {"mj-rware-tiny-4ag-v0", "mj-rware-small-4ag-v0", "mj-rware-medium-6ag-v0",
-                         "mj-rware-large-8ag-hard-v0", "mj-predator-prey-v0"}) {
+                         "mj-rware-large-8ag-hard-v0", "mj-predator-prey-v1"}) {
     INFO(id);
-    auto env = seac::sim::make_env(id);
+    auto env = std::string(id) == "mj-predator-prey-v1" ? seac::sim::make_env(id, {"prey=random"})
+                                                         : seac::sim::make_env(id);
     env->reset(9);
     seac::sim::Rng r(9);
     std::vector<int> act(static_cast<std::size_t>(env->num_agents()));

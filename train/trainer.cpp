@@ -140,6 +140,25 @@ T int_at(const json& j, const char* key, const std::string& ckpt) {
 // One training session (fresh or resumed) over a built environment/learner.
 class Session {
  public:
+  // After the first 100 episode ends: if every one was a truncation and the
+  // learner bootstraps truncations upstream's way, say once on stderr that no
+  // episode's last value is anchored (train/README.md, "Episodes that only
+  // end by a time limit").
+  void count_truncations(const sim::VectorEnv& venv) {
+    for (int e = 0; e < venv.num_envs(); ++e) {
+      ends_seen_ += venv.ended()[e];
+      truncations_seen_ += venv.truncated()[e];
+    }
+    if (ends_seen_ < 100) return;
+    truncation_checked_ = true;
+    if (truncations_seen_ == ends_seen_ && cfg_.hp.use_proper_time_limits)
+      std::cerr << "seac train: note: the first " << ends_seen_
+                << " episodes all ended by the time limit; with use_proper_time_limits=true the return of a "
+                   "truncated step is its own value prediction, so no value is anchored by an episode end and the "
+                   "critic can diverge (see train/README.md); --set use_proper_time_limits=false treats the limit "
+                   "as the end\n";
+  }
+
   Session(TrainConfig cfg, TrainOptions opt, Built built)
       : cfg_(std::move(cfg)), opt_(std::move(opt)), b_(std::move(built)), window_(b_.venv->num_agents()) {}
 
@@ -243,6 +262,7 @@ class Session {
         venv.step(actions);
         learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated());
         for (const auto& ep : venv.finished()) window_.add_episode(ep);
+        if (!truncation_checked_) count_truncations(venv);
       }
       const std::int64_t prev_ts = updates_ * spu;
       const std::int64_t ts = prev_ts + spu;
@@ -449,6 +469,8 @@ class Session {
   TrainConfig cfg_;
   TrainOptions opt_;
   Built b_;
+  std::int64_t ends_seen_ = 0, truncations_seen_ = 0;
+  bool truncation_checked_ = false;
   MetricsWindow window_;
   std::int64_t updates_ = 0;
   std::int64_t metrics_rows_ = 0;

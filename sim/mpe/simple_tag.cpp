@@ -26,7 +26,8 @@ constexpr const char* kFamily = "mpe-simple-tag";
 constexpr int kMaxEntities = 256;        // per kind; far beyond any scenario
 constexpr double kMaxCoordinate = 1e9;   // |position|, |velocity| accepted by set_state
 
-const char* const kParamKeys[] = {"num_adversaries", "num_good", "num_obstacles", "max_cycles", "reward", "prey"};
+const char* const kParamKeys[] = {"num_adversaries", "num_good",  "num_obstacles", "max_cycles",
+                                  "reward",          "prey",      "learners"};
 const char* const kStateKeys[] = {"env", "params", "step", "agents", "landmarks"};
 
 std::string quoted(const std::string& s) { return "\"" + s + "\""; }
@@ -46,7 +47,7 @@ int int_param(const json& p, const char* key, int lo, int hi) {
 }
 
 const char* reward_name(MpeReward r) { return r == MpeReward::kSparse ? "sparse" : "dense"; }
-const char* prey_name(MpePrey p) { return p == MpePrey::kRandom ? "random" : "still"; }
+const char* learners_name(MpeLearners l) { return l == MpeLearners::kPredators ? "predators" : "all"; }
 
 // [x, y] of finite numbers within kMaxCoordinate, or Error naming `field`.
 void read_vec2(const json& v, const std::string& ctx, const std::string& field, double* out) {
@@ -98,9 +99,15 @@ MpeTagConfig MpeTagConfig::from_json(const json& p) {
   }
   if (p.contains("prey")) {
     const json& r = p["prey"];
-    if (r == "random") c.prey = MpePrey::kRandom;
-    else if (r == "still") c.prey = MpePrey::kStill;
-    else throw Error(ctx + "\"prey\" must be \"random\" or \"still\", got " + r.dump());
+    const std::optional<PreyKind> k = r.is_string() ? parse_prey_kind(r.get<std::string>()) : std::nullopt;
+    if (!k) throw Error(ctx + "\"prey\" must be " + prey_kind_names() + ", got " + r.dump());
+    c.prey = *k;
+  }
+  if (p.contains("learners")) {
+    const json& r = p["learners"];
+    if (r == "predators") c.learners = MpeLearners::kPredators;
+    else if (r == "all") c.learners = MpeLearners::kAll;
+    else throw Error(ctx + "\"learners\" must be \"predators\" or \"all\", got " + r.dump());
   }
   c.validate();
   return c;
@@ -108,7 +115,8 @@ MpeTagConfig MpeTagConfig::from_json(const json& p) {
 
 json MpeTagConfig::to_json() const {
   return json{{"num_adversaries", num_adversaries}, {"num_good", num_good}, {"num_obstacles", num_obstacles},
-              {"max_cycles", max_cycles},           {"reward", reward_name(reward)}, {"prey", prey_name(prey)}};
+              {"max_cycles", max_cycles},           {"reward", reward_name(reward)}, {"prey", prey_kind_name(prey)},
+              {"learners", learners_name(learners)}};
 }
 
 void MpeTagConfig::validate() const {
@@ -162,7 +170,9 @@ MpeSimpleTagEnv::MpeSimpleTagEnv(MpeTagConfig config) : config_(std::move(config
   box.high.assign(static_cast<std::size_t>(pred_obs_), INFINITY);
   ActionSpace space;
   space.nvec = {kActions};
-  init_buffers(na, std::move(box), std::move(space));
+  const bool all = config_.learners == MpeLearners::kAll;
+  init_buffers(all ? n_agents_ : na, std::move(box), std::move(space));
+  if (!all) builtin_prey_ = make_prey_policy(config_.prey, prey_layout());
   reset(0);
 }
 
@@ -186,6 +196,10 @@ void MpeSimpleTagEnv::reset() {
 }
 
 void MpeSimpleTagEnv::step_discrete(const int* actions) {
+  if (config_.learners == MpeLearners::kAll) {
+    step_all(actions);
+    return;
+  }
   const int na = config_.num_adversaries;
   for (int i = 0; i < na; ++i)
     if (actions[i] < 0 || actions[i] >= kActions)
@@ -194,13 +208,12 @@ void MpeSimpleTagEnv::step_discrete(const int* actions) {
   for (int k = 0; k < config_.num_good; ++k) {
     const int i = na + k;
     int a = 0;
-    if (prey_policy_) {
-      a = prey_policy_->act(k, world_obs(i), prey_obs_, rng_);
+    PreyPolicy* policy = prey_policy_ ? prey_policy_.get() : builtin_prey_.get();
+    if (policy) {
+      a = policy->act(k, world_obs(i), prey_obs_, rng_);
       if (a < 0 || a >= kActions)
         throw Error(std::string(kFamily) + ": the prey policy chose action " + std::to_string(a) + " for prey " +
                     std::to_string(k) + " (valid 0.." + std::to_string(kActions - 1) + ")");
-    } else if (config_.prey == MpePrey::kRandom) {
-      a = static_cast<int>(rng_.below(kActions));
     }
     actions_[static_cast<std::size_t>(i)] = a;
   }
@@ -331,6 +344,8 @@ void MpeSimpleTagEnv::write_rewards() {
     wrew_[static_cast<std::size_t>(a)] = r;
     out[a] = static_cast<float>(r);
   }
+  if (config_.learners == MpeLearners::kAll)
+    for (int g = na; g < n; ++g) out[g] = static_cast<float>(wrew_[static_cast<std::size_t>(g)]);
 }
 
 // simple_tag observation, every agent; the predators' also as floats.
@@ -359,9 +374,11 @@ void MpeSimpleTagEnv::write_observations() {
       o[m++] = vel(j)[0];
       o[m++] = vel(j)[1];
     }
-    if (i < na) {
+    if (i < num_agents()) {
+      // A prey's row (learners=all) is its observation, then zeros.
       float* f = obs_mut(i);
       for (int k2 = 0; k2 < m; ++k2) f[k2] = static_cast<float>(o[k2]);
+      std::fill(f + m, f + pred_obs_, 0.0f);
     }
   }
 }

@@ -24,14 +24,23 @@
 // position relative to it (in agent order), every other *prey*'s velocity:
 // 16 floats for a predator and 14 for the prey with the default sizes.
 //
-// Agents of this Env: the learners control the predators only
-// (num_agents() == num_adversaries, obs_size() == a predator's observation).
-// The prey are part of the world: their actions come from the `prey`
-// parameter (random: a uniform action from the env's own Rng every step;
-// still: no-op) or from a PreyPolicy set with set_prey_policy, and their
-// observations (computed exactly as upstream, never padded) are kept in
-// their own float64 buffer (world_obs).
-//
+// Agents of this Env (`learners`):
+// - predators (default, the SEAC paper's task): the learners control the
+//   predators only (num_agents() == num_adversaries, obs_size() == a
+//   predator's observation). The prey are part of the world: their actions
+//   come from the `prey` parameter (sim/mpe/prey.h: trained, the default;
+//   scripted; random, a uniform action from the env's own Rng every step;
+//   still) or from a PreyPolicy set with set_prey_policy, and their
+//   observations (computed exactly as upstream, never padded) are kept in
+//   their own float64 buffer (world_obs).
+// - all (for training a prey against learning predators, scripts/train-prey):
+//   every agent is a learner, predators first. The Env interface has one
+//   observation size, a predator's; a prey's row holds its own observation
+//   (world_obs) followed by zeros up to that size, and those trailing inputs
+//   are constant, so a network trained on them ignores them (the exported
+//   prey keeps only the real inputs: seac export --inputs). `prey` is unused.
+//   Each agent's reward is its own simple_tag reward (`reward` applies to
+//   the predators; the prey's is always the dense one).
 // Rewards (simple_tag's `reward`) with `reward`:
 // - dense: upstream's. Each predator gets +10 for every (prey, predator)
 //   pair in collision (shared by all predators); each prey gets -10 per
@@ -70,11 +79,13 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "sim/env.h"
+#include "sim/mpe/prey.h"
 
 namespace seac::sim {
 
 enum class MpeReward { kSparse, kDense };
-enum class MpePrey { kRandom, kStill };
+// Who the learners are: the predators (the SEAC paper's task) or every agent.
+enum class MpeLearners { kPredators, kAll };
 
 // Parameters; names as the "params" object of the state JSON.
 struct MpeTagConfig {
@@ -83,26 +94,14 @@ struct MpeTagConfig {
   int num_obstacles = 2;    // landmarks (num_landmarks)
   int max_cycles = 25;      // steps per episode; the step reaching it sets truncated()
   MpeReward reward = MpeReward::kSparse;  // "sparse" | "dense"
-  MpePrey prey = MpePrey::kRandom;        // "random" | "still"
+  PreyKind prey = PreyKind::kTrained;     // "trained" | "scripted" | "random" | "still" (sim/mpe/prey.h)
+  MpeLearners learners = MpeLearners::kPredators;  // "predators" | "all"
 
   // Parses the "params" object (every key optional, defaults above);
   // unknown keys and bad values throw Error naming the field.
   static MpeTagConfig from_json(const nlohmann::json& params);
   nlohmann::json to_json() const;
   void validate() const;
-};
-
-// Chooses the prey's actions. The hook for a trained prey: set one with
-// MpeSimpleTagEnv::set_prey_policy and it replaces the `prey` parameter's
-// built-in choice. Called once per step before the world moves; must not
-// allocate (Env::step does not).
-class PreyPolicy {
- public:
-  virtual ~PreyPolicy() = default;
-  // Action (0..4) of prey `k` (0-based among the prey) seeing `obs`
-  // (its float64 observation, `obs_size` values, as upstream computes it).
-  // `rng` is the environment's own generator.
-  virtual int act(int k, const double* obs, int obs_size, Rng& rng) = 0;
 };
 
 class MpeSimpleTagEnv final : public Env {
@@ -144,6 +143,8 @@ class MpeSimpleTagEnv final : public Env {
 
   // Replaces the built-in prey behaviour (nullptr restores it).
   void set_prey_policy(std::shared_ptr<PreyPolicy> policy) { prey_policy_ = std::move(policy); }
+  // The prey's observation layout (for PreyPolicy implementations).
+  PreyObsLayout prey_layout() const { return {config_.num_adversaries, config_.num_good, config_.num_obstacles}; }
 
   const MpeTagConfig& config() const { return config_; }
   int steps() const { return step_; }
@@ -167,7 +168,8 @@ class MpeSimpleTagEnv final : public Env {
   int n_agents_ = 0, n_entities_ = 0;
   int pred_obs_ = 0, prey_obs_ = 0;
   int step_ = 0;
-  std::shared_ptr<PreyPolicy> prey_policy_;
+  std::shared_ptr<PreyPolicy> prey_policy_;      // set_prey_policy's, else
+  std::unique_ptr<PreyPolicy> builtin_prey_;     // the `prey` parameter's (nullptr: still)
 
   // Per entity (agents, then landmarks).
   std::vector<double> pos_, vel_;  // 2 each (landmark velocities stay 0)

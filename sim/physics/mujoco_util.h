@@ -1,6 +1,6 @@
 // MuJoCo plumbing shared by the physics worlds: owning pointers for mjModel /
 // mjData, loading MJCF from files or generated strings with MuJoCo's error
-// message turned into seac::sim::Error, the models folder, and the template
+// message turned into seac::sim::Error, and the template
 // substitution used to generate scenes.
 #pragma once
 
@@ -11,6 +11,7 @@
 #include <mujoco/mujoco.h>
 
 #include "sim/env.h"
+#include "sim/model_files.h"
 
 namespace seac::sim::physics {
 
@@ -22,13 +23,6 @@ struct DataDeleter {
 };
 using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
 using DataPtr = std::unique_ptr<mjData, DataDeleter>;
-
-// The folder holding the MJCF files: $SEAC_MODELS_DIR if set, else the
-// compile-time default (the source tree's models/).
-std::string models_dir();
-
-// Reads `models_dir()/relative`; throws Error naming the path if it cannot.
-std::string read_model_file(const std::string& relative);
 
 // Replaces every "{{key}}" in `text` by `values[key]`; a placeholder without a
 // value throws Error naming it and `what` (the template's name).

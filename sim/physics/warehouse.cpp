@@ -112,12 +112,12 @@ std::string MjRwareEnv::scene_xml(const MjRwareConfig& c, const RwareEnv& layout
     throw Error(std::string(kFamily) + " params: the layout has " + std::to_string(shelves) +
                 " shelves; the physics warehouse simulates at most " + std::to_string(kMaxShelves) +
                 " (rware's largest size, large, has 224)");
-  const std::string robot_t = physics::read_model_file("warehouse_robot/robot.xml");
-  const std::string act_t = physics::read_model_file("warehouse_robot/actuators.xml");
-  const std::string weld_t = physics::read_model_file("warehouse_robot/weld.xml");
-  const std::string shelf_t = physics::read_model_file("shelf/shelf.xml");
-  const std::string goal_t = physics::read_model_file("goal_pad/goal.xml");
-  const std::string wall_t = physics::read_model_file("warehouse/wall.xml");
+  const std::string robot_t = read_model_file("warehouse_robot/robot.xml");
+  const std::string act_t = read_model_file("warehouse_robot/actuators.xml");
+  const std::string weld_t = read_model_file("warehouse_robot/weld.xml");
+  const std::string shelf_t = read_model_file("shelf/shelf.xml");
+  const std::string goal_t = read_model_file("goal_pad/goal.xml");
+  const std::string wall_t = read_model_file("warehouse/wall.xml");
   auto wy = [&](int row) { return static_cast<double>(rows - 1 - row); };
 
   std::string walls;
@@ -153,7 +153,7 @@ std::string MjRwareEnv::scene_xml(const MjRwareConfig& c, const RwareEnv& layout
   }
   const double span = std::max(rows, cols);
   return physics::fill_template(
-      physics::read_model_file("warehouse/scene.xml"),
+      read_model_file("warehouse/scene.xml"),
       {{"timestep", num(c.timestep)},
        {"njmax", std::to_string(200 + 12 * n + 8 * shelves)},
        {"nconmax", std::to_string(100 + 8 * n)},

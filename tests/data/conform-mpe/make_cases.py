@@ -78,7 +78,7 @@ class World:
         self.world = world
         self.env = MultiAgentEnv(world, self.scenario.reset_world, self.scenario.reward, self.scenario.observation)
         self.params = {"num_adversaries": num_adversaries, "num_good": num_good, "num_obstacles": num_obstacles,
-                       "max_cycles": MAX_CYCLES, "reward": "dense", "prey": "random"}
+                       "max_cycles": MAX_CYCLES, "reward": "dense", "prey": "random", "learners": "predators"}
         self.num_adversaries = num_adversaries
 
     def state(self, step):

@@ -349,6 +349,37 @@ TEST_CASE("mpe: prey behaviours and the hook for a prey policy", "[mpe]") {
   }
 }
 
+TEST_CASE("mpe: learners=all makes every agent a learner, the prey's row padded with zeros", "[mpe]") {
+  auto all = make({"learners=all", "reward=dense"});
+  auto ref = make({"prey=still", "reward=dense"});
+  CHECK(all->num_agents() == 4);
+  CHECK(all->obs_size() == 16);
+  CHECK(all->config().to_json()["learners"] == "all");
+  const std::vector<std::vector<double>> agents = {
+      {-0.1, 0, 0, 0}, {0.1, 0.02, 0.3, 0}, {0.5, 0.5, 0, 0}, {0.02, 0.01, 0, 0.2}};
+  all->set_state(state_of(*all, agents, kFarLandmarks));
+  ref->set_state(state_of(*ref, agents, kFarLandmarks));
+  // The prey's action comes from the learners' actions: +y (3).
+  const int acts[] = {1, 2, 0, 3};
+  all->step(acts);
+  ref->step_all(acts);
+  json sa = all->state(), sr = ref->state();
+  sa.erase("params");
+  sr.erase("params");
+  CHECK(sa == sr);
+  for (int i = 0; i < 4; ++i) CHECK(all->rewards()[i] == static_cast<float>(ref->world_rewards()[i]));
+  CHECK(all->rewards()[3] < 0);  // touched by two predators: the prey's own dense reward
+  for (int i = 0; i < 4; ++i) {
+    const double* w = ref->world_obs(i);
+    const int n = ref->world_obs_size(i);
+    for (int k = 0; k < n; ++k) CHECK(all->obs(i)[k] == static_cast<float>(w[k]));
+    for (int k = n; k < 16; ++k) CHECK(all->obs(i)[k] == 0.0f);
+  }
+  // An out-of-range prey action is refused like a predator's.
+  const int bad[] = {0, 0, 0, 5};
+  CHECK_THROWS_WITH(all->step(bad), Catch::Contains("agent 3") && Catch::Contains("5"));
+}
+
 TEST_CASE("mpe: episodes end by the time limit, not by the world", "[mpe]") {
   auto env = make();
   env->reset(1);
@@ -372,7 +403,9 @@ TEST_CASE("mpe: episodes end by the time limit, not by the world", "[mpe]") {
 
 TEST_CASE("mpe: bad parameters, states and actions get one-line errors, state unchanged", "[mpe]") {
   CHECK_THROWS_WITH(make({"reward=shaped"}), Catch::Contains("\"reward\"") && Catch::Contains("shaped"));
-  CHECK_THROWS_WITH(make({"prey=trained"}), Catch::Contains("\"prey\"") && Catch::Contains("trained"));
+  CHECK_THROWS_WITH(make({"prey=clever"}),
+                    Catch::Contains("\"prey\"") && Catch::Contains("clever") && Catch::Contains("scripted"));
+  CHECK_THROWS_WITH(make({"learners=prey"}), Catch::Contains("\"learners\"") && Catch::Contains("prey"));
   CHECK_THROWS_WITH(make({"num_adversaries=0"}), Catch::Contains("num_adversaries"));
   CHECK_THROWS_WITH(make({"num_obstacles=-1"}), Catch::Contains("num_obstacles"));
   CHECK_THROWS_WITH(make({"max_cycles=2.5"}), Catch::Contains("max_cycles"));

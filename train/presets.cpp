@@ -22,9 +22,23 @@ const std::vector<Preset>& presets() {
       {"rware-tiny-2ag", "rware-tiny-2ag-v2", 0, 80'000'000, "seac/configs/rware2.yaml", {}, {}},
       {"rware-tiny-2ag-hard", "rware-tiny-2ag-hard-v2", 0, 120'000'000, "seac/configs/rware3.yaml", {}, {}},
       {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml", {}, {}},
+      // The paper's Predator Prey (sparse simple_tag, 3 predators, the
+      // trained prey), on the exact MPE port and on the MuJoCo world
+      // calibrated against it. No upstream config: the paper's
+      // hyperparameters except use_proper_time_limits=false. Every episode
+      // ends at the worlds' own 25-step max_cycles, a truncation, and
+      // upstream's time-limit bootstrapping then anchors no value: measured,
+      // the critic diverged and no predator learned even to reach a still
+      // prey (train/README.md, "Episodes that only end by a time limit").
+      // Budget 10M timesteps (ours; the paper states none for this task).
+      {"pp-sparse", "mpe-simple-tag-v0", 0, 10'000'000, "SEAC paper: Predator Prey (sparse), MPE port", {},
+       {"use_proper_time_limits=false"}},
+      {"mj-pp-sparse", "mj-predator-prey-v1", 0, 10'000'000, "SEAC paper: Predator Prey (sparse), MuJoCo world", {},
+       {"use_proper_time_limits=false"}},
       // Continuous control (this project's tasks, no upstream config): the
       // paper's hyperparameters (agents/hyperparams.h) with diagonal-Gaussian
-      // policies, except entropy_coef 0. Actions are clipped to the Box, so a
+      // policies, except entropy_coef 0 (and, for predator-prey,
+      // use_proper_time_limits=false as pp-sparse above). Actions are clipped to the Box, so a
       // standard deviation beyond the Box costs the policy nothing, and Adam
       // turns any entropy bonus into a steady climb of log std: measured on
       // mj-pp-continuous (SEAC, seed 0, on mj-predator-prey-v0, which v1
@@ -40,7 +54,7 @@ const std::vector<Preset>& presets() {
       // (measured curves in the README), 20M for the warehouse (issue 8's
       // bound).
       {"mj-pp-continuous", "mj-predator-prey-v1", 0, 10'000'000, "this project: continuous predator-prey",
-       {"control=continuous"}, {"entropy_coef=0"}},
+       {"control=continuous"}, {"entropy_coef=0", "use_proper_time_limits=false"}},
       {"mj-rware-tiny-2ag-continuous", "mj-rware-tiny-2ag-v0", 0, 20'000'000,
        "this project: continuous physics warehouse", {"control=continuous"}, {"entropy_coef=0"}},
   };

@@ -13,7 +13,7 @@
 using namespace seac::train;
 
 TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config]") {
-  REQUIRE(presets().size() == 11);  // the nine reference configs (foraging1-5, rware1-4), then two continuous
+  REQUIRE(presets().size() == 13);  // the nine reference configs (foraging1-5, rware1-4), then two continuous
   const Preset& p = find_preset("lbf-10x10-3p-3f");
   CHECK(p.env_id == "Foraging-10x10-3p-3f-v3");
   CHECK(p.time_limit == 25);
@@ -30,11 +30,20 @@ TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config
     INFO(name);
     const Preset& c = find_preset(name);
     CHECK(c.env_args == std::vector<std::string>{"control=continuous"});
-    CHECK(c.sets == std::vector<std::string>{"entropy_coef=0"});
-    std::vector<std::string> args = c.env_args;
-    if (c.env_id.rfind("mj-predator-prey", 0) == 0) args.push_back("prey=random");  // the default needs the trained prey
-    auto env = seac::sim::make_env(c.env_id, args);
+    CHECK(c.sets.front() == "entropy_coef=0");
+    auto env = seac::sim::make_env(c.env_id, c.env_args);
     CHECK_FALSE(env->action_space().discrete());
+  }
+  // Every predator-prey preset treats the 25-step end as the end (its
+  // episodes never end otherwise) and plays the trained prey.
+  for (const char* name : {"pp-sparse", "mj-pp-sparse", "mj-pp-continuous"}) {
+    INFO(name);
+    const Preset& c = find_preset(name);
+    CHECK(c.sets.back() == "use_proper_time_limits=false");
+    CHECK(c.steps == 10'000'000);
+    auto env = seac::sim::make_env(c.env_id, c.env_args);
+    CHECK(env->state()["params"]["prey"] == "trained");
+    CHECK(env->num_agents() == 3);
   }
   CHECK_THROWS_WITH(find_preset("lbf-10x10"), Catch::Contains("unknown preset 'lbf-10x10'") &&
                                                   Catch::Contains("rware-tiny-4ag"));

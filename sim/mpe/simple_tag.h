@@ -3,7 +3,9 @@
 // at 83ba4d1: multiagent/core.py World, multiagent/environment.py
 // MultiAgentEnv, multiagent/scenarios/simple_tag.py), in float64 as upstream
 // computes it with numpy, checked against upstream's own Python
-// (tests/data/conform-mpe).
+// (tests/data/conform-mpe). What it shares with mj-predator-prey-v1 (the
+// `reward` and `prey` parameters, actions, resets, observations, rewards,
+// the state schema) is implemented once, in sim/mpe/tag_common.h.
 //
 // World (simple_tag's make_world): `num_adversaries` predators (radius 0.075,
 // accel 3.0, max speed 1.0), then `num_good` prey (radius 0.05, accel 4.0,
@@ -80,10 +82,10 @@
 
 #include "sim/env.h"
 #include "sim/mpe/prey.h"
+#include "sim/mpe/tag_common.h"
 
 namespace seac::sim {
 
-enum class MpeReward { kSparse, kDense };
 // Who the learners are: the predators (the SEAC paper's task) or every agent.
 enum class MpeLearners { kPredators, kAll };
 
@@ -115,7 +117,7 @@ class MpeSimpleTagEnv final : public Env {
   static constexpr double kAdversarySize = 0.075, kAdversaryAccel = 3.0, kAdversaryMaxSpeed = 1.0;
   static constexpr double kGoodSize = 0.05, kGoodAccel = 4.0, kGoodMaxSpeed = 1.3;
   static constexpr double kLandmarkSize = 0.2;
-  static constexpr int kActions = 5;  // none, +x, -x, +y, -y
+  static constexpr int kActions = kMpeActions;  // none, +x, -x, +y, -y
 
   explicit MpeSimpleTagEnv(MpeTagConfig config);
 
@@ -132,19 +134,19 @@ class MpeSimpleTagEnv final : public Env {
   // step_all takes one action per world agent; the prey's come from
   // `actions` whatever `prey` says (seac conform uses it).
   void step_all(const int* actions);
-  int num_world_agents() const { return n_agents_; }
+  int num_world_agents() const { return rules_.num_agents(); }
   // Float64 observation of world agent i (world_obs_size(i) values) and the
   // float64 rewards of the last step, one per world agent.
-  const double* world_obs(int i) const { return wobs_.data() + obs_offset_[static_cast<std::size_t>(i)]; }
-  int world_obs_size(int i) const { return i < config_.num_adversaries ? pred_obs_ : prey_obs_; }
-  const double* world_rewards() const { return wrew_.data(); }
+  const double* world_obs(int i) const { return rules_.obs(i); }
+  int world_obs_size(int i) const { return rules_.obs_size(i); }
+  const double* world_rewards() const { return rules_.rewards(); }
   // The state format's `done`: the episode reached max_cycles.
   bool episode_over() const { return step_ >= config_.max_cycles; }
 
   // Replaces the built-in prey behaviour (nullptr restores it).
   void set_prey_policy(std::shared_ptr<PreyPolicy> policy) { prey_policy_ = std::move(policy); }
   // The prey's observation layout (for PreyPolicy implementations).
-  PreyObsLayout prey_layout() const { return {config_.num_adversaries, config_.num_good, config_.num_obstacles}; }
+  PreyObsLayout prey_layout() const { return rules_.prey_layout(); }
 
   const MpeTagConfig& config() const { return config_; }
   int steps() const { return step_; }
@@ -154,7 +156,7 @@ class MpeSimpleTagEnv final : public Env {
   double size(int e) const { return size_[static_cast<std::size_t>(e)]; }
 
   // simple_tag's `bound` (the soft wall penalty of one |coordinate|).
-  static double bound(double x);
+  static double bound(double x) { return TagRules::bound(x); }
 
  protected:
   void step_discrete(const int* actions) override;
@@ -162,11 +164,11 @@ class MpeSimpleTagEnv final : public Env {
  private:
   void advance();  // the world's step with actions_ set, then rewards and observations
   void write_rewards();
-  bool is_collision(int a, int b) const;
+  void restart(int step);  // rewards cleared, not done or truncated, observations written
 
   MpeTagConfig config_;
+  TagRules rules_;  // observations and rewards (sim/mpe/tag_common.h)
   int n_agents_ = 0, n_entities_ = 0;
-  int pred_obs_ = 0, prey_obs_ = 0;
   int step_ = 0;
   std::shared_ptr<PreyPolicy> prey_policy_;      // set_prey_policy's, else
   std::unique_ptr<PreyPolicy> builtin_prey_;     // the `prey` parameter's (nullptr: still)
@@ -177,9 +179,6 @@ class MpeSimpleTagEnv final : public Env {
   // Scratch and outputs, allocated once.
   std::vector<double> force_;              // 2 per agent
   std::vector<int> actions_;               // per agent
-  std::vector<double> wobs_;               // every agent's observation, concatenated
-  std::vector<std::size_t> obs_offset_;    // per agent: offset into wobs_
-  std::vector<double> wrew_;               // per agent
 };
 
 }  // namespace seac::sim

@@ -1,20 +1,15 @@
 // mj-predator-prey-v1: MPE's simple_tag in MuJoCo (see predator_prey.h for
-// the step and why it is built this way). Rules, observations and the state
-// schema follow sim/mpe/simple_tag.cpp piece by piece; the MPE velocity
-// update is written in upstream's order of operations.
+// the step and why it is built this way). Rules, observations, rewards,
+// resets and the state schema are the port's own code (sim/mpe/tag_common.h);
+// the MPE velocity update is written in upstream's order of operations.
 #include "sim/physics/predator_prey.h"
 
 #include <algorithm>
 #include <cmath>
-#include <iterator>
-#include <limits>
-#include <map>
-#include <optional>
 #include <utility>
 
 #include <nlohmann/json.hpp>
 
-#include "sim/json_int.h"
 #include "sim/model_files.h"
 
 namespace seac::sim {
@@ -26,43 +21,12 @@ using physics::num;
 constexpr const char* kFamily = "mj-predator-prey";
 constexpr double kStep = 0.1;            // MPE's dt; the model's control_period must equal it
 constexpr int kMaxEntities = 16;         // per kind
-constexpr double kMaxCoordinate = 1e9;   // |position|, |velocity| accepted by set_state
-
-const char* const kParamKeys[] = {"num_adversaries", "num_good", "num_obstacles", "max_cycles",
-                                  "reward",          "prey",     "timestep",      "control"};
-const char* const kStateKeys[] = {"env", "params", "step", "agents", "landmarks"};
-
-std::string quoted(const std::string& s) { return "\"" + s + "\""; }
 
 int substeps_of(double timestep) { return static_cast<int>(std::lround(kStep / timestep)); }
 
 double custom_numeric(const mjModel* m, const char* name) {
   const int id = physics::require_id(m, mjOBJ_NUMERIC, name);
   return m->numeric_data[m->numeric_adr[id]];
-}
-
-// [x, y] of finite numbers within kMaxCoordinate, or Error naming `field`.
-void read_vec2(const json& v, const std::string& ctx, const std::string& field, double* out) {
-  if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
-    throw Error(ctx + quoted(field) + " must be [x, y] numbers, got " + v.dump());
-  for (int k = 0; k < 2; ++k) {
-    const double d = v[static_cast<std::size_t>(k)].get<double>();
-    if (!std::isfinite(d) || std::fabs(d) > kMaxCoordinate)
-      throw Error(ctx + quoted(field) + " must be finite numbers of magnitude at most 1e9, got " + v.dump());
-    out[k] = d;
-  }
-}
-
-void check_keys(const json& o, const std::string& ctx, const std::string& name,
-                std::initializer_list<const char*> keys) {
-  if (!o.is_object()) throw Error(ctx + quoted(name) + " must be an object, got " + o.dump());
-  std::string list;
-  for (const char* k : keys) list += (list.empty() ? "" : ", ") + std::string(k);
-  for (auto it = o.begin(); it != o.end(); ++it)
-    if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return it.key() == k; }))
-      throw Error(ctx + "unknown key " + quoted(name + "." + it.key()) + " (known: " + list + ")");
-  for (const char* k : keys)
-    if (!o.contains(k)) throw Error(ctx + "missing field " + quoted(name + "." + k));
 }
 
 }  // namespace
@@ -79,18 +43,8 @@ MjPredatorPreyConfig MjPredatorPreyConfig::from_json(const json& p) {
   physics::read_int(p, "num_good", c.num_good, kFamily);
   physics::read_int(p, "num_obstacles", c.num_obstacles, kFamily);
   physics::read_int(p, "max_cycles", c.max_cycles, kFamily);
-  if (p.contains("reward")) {
-    const json& r = p["reward"];
-    if (r == "sparse") c.reward = MpeReward::kSparse;
-    else if (r == "dense") c.reward = MpeReward::kDense;
-    else throw Error(ctx + "reward must be \"sparse\" or \"dense\", got " + r.dump());
-  }
-  if (p.contains("prey")) {
-    const json& r = p["prey"];
-    const std::optional<PreyKind> k = r.is_string() ? parse_prey_kind(r.get<std::string>()) : std::nullopt;
-    if (!k) throw Error(ctx + "prey must be " + prey_kind_names() + ", got " + r.dump());
-    c.prey = *k;
-  }
+  if (p.contains("reward")) c.reward = parse_mpe_reward(p["reward"], ctx + "reward");
+  if (p.contains("prey")) c.prey = parse_prey_param(p["prey"], ctx + "prey");
   physics::read_double(p, "timestep", c.timestep, kFamily);
   physics::read_control(p, c.control, kFamily);
   c.validate();
@@ -102,7 +56,7 @@ json MjPredatorPreyConfig::to_json() const {
               {"num_good", num_good},
               {"num_obstacles", num_obstacles},
               {"max_cycles", max_cycles},
-              {"reward", reward == MpeReward::kSparse ? "sparse" : "dense"},
+              {"reward", mpe_reward_name(reward)},
               {"prey", prey_kind_name(prey)},
               {"timestep", timestep},
               {"control", physics::control_name(control)}};
@@ -153,6 +107,7 @@ std::string MjPredatorPreyEnv::scene_xml(const MjPredatorPreyConfig& c) {
 
 MjPredatorPreyEnv::MjPredatorPreyEnv(MjPredatorPreyConfig config) : config_(std::move(config)) {
   config_.validate();
+  rules_ = TagRules(config_.num_adversaries, config_.num_good, config_.num_obstacles);
   model_ = physics::load_model_from_string(scene_xml(config_), "predator_prey/scene.xml");
   data_ = physics::make_data(model_.get());
   const mjModel* m = model_.get();
@@ -186,22 +141,11 @@ MjPredatorPreyEnv::MjPredatorPreyEnv(MjPredatorPreyConfig config) : config_(std:
     radius_.push_back(m->geom_size[3 * m->body_geomadr[b]]);
   }
 
-  pred_obs_ = 4 + 2 * nl + 2 * (n_agents_ - 1) + 2 * ng;
-  prey_obs_ = pred_obs_ - 2;
-  obs_offset_.resize(static_cast<std::size_t>(n_agents_));
-  std::size_t off = 0;
-  for (int i = 0; i < n_agents_; ++i) {
-    obs_offset_[static_cast<std::size_t>(i)] = off;
-    off += static_cast<std::size_t>(world_obs_size(i));
-  }
-  wobs_.assign(off, 0.0);
-  wrew_.assign(static_cast<std::size_t>(n_agents_), 0.0);
+  pos_.assign(2 * static_cast<std::size_t>(n_entities_), 0.0);
+  vel_.assign(2 * static_cast<std::size_t>(n_agents_), 0.0);
   u_.assign(2 * static_cast<std::size_t>(n_agents_), 0.0);
   box_.assign(2 * static_cast<std::size_t>(na), 0.0f);
 
-  const float inf = std::numeric_limits<float>::infinity();
-  BoxSpace box{std::vector<float>(static_cast<std::size_t>(pred_obs_), -inf),
-               std::vector<float>(static_cast<std::size_t>(pred_obs_), inf)};
   ActionSpace space;
   if (config_.control == physics::Control::kContinuous) {
     space.low = {-1.0f, -1.0f};  // MPE's u per axis; the force is accel * u
@@ -209,7 +153,7 @@ MjPredatorPreyEnv::MjPredatorPreyEnv(MjPredatorPreyConfig config) : config_(std:
   } else {
     space.nvec = {kActions};
   }
-  init_buffers(na, std::move(box), std::move(space));
+  init_buffers(na, rules_.obs_space(), std::move(space));
   builtin_prey_ = make_prey_policy(config_.prey, prey_layout());
   reset(0);
 }
@@ -226,21 +170,33 @@ void MjPredatorPreyEnv::entity_xy(int e, double* out) const {
   for (int a = 0; a < 2; ++a) out[a] = e < n_agents_ ? pos(e, a) : landmark_pos(e - n_agents_, a);
 }
 
+void MjPredatorPreyEnv::read_world(double* p, double* v) const {
+  for (int e = 0; e < n_entities_; ++e) entity_xy(e, p + 2 * static_cast<std::size_t>(e));
+  for (int i = 0; i < n_agents_; ++i)
+    for (int a = 0; a < 2; ++a) v[2 * static_cast<std::size_t>(i) + static_cast<std::size_t>(a)] = vel(i, a);
+}
+
 // simple_tag reset_world: agents uniform(-1, +1, 2), zero velocity; then
 // landmarks uniform(-0.9, +0.9, 2); the port's draws in the port's order.
 void MjPredatorPreyEnv::reset() {
   mjModel* m = model_.get();
   mjData* d = data_.get();
   mj_resetData(m, d);
+  rules_.reset_positions(rng_, pos_.data());
   for (int e = 0; e < n_entities_; ++e) {
-    const double lim = e < n_agents_ ? 1.0 : 0.9;
     double* p = e < n_agents_ ? d->qpos + qadr_[static_cast<std::size_t>(e)]
                               : d->mocap_pos + 3 * landmark_mocap_[static_cast<std::size_t>(e - n_agents_)];
-    for (int k = 0; k < 2; ++k) p[k] = -lim + (lim - -lim) * rng_.uniform();
+    for (int k = 0; k < 2; ++k) p[k] = pos_[2 * static_cast<std::size_t>(e) + static_cast<std::size_t>(k)];
   }
   mj_forward(m, d);
-  step_ = 0;
-  std::fill(wrew_.begin(), wrew_.end(), 0.0);
+  restart(0);
+}
+
+// The episode goes on from `step` in the state just set: no rewards yet,
+// neither done nor truncated, the observations of that state.
+void MjPredatorPreyEnv::restart(int step) {
+  step_ = step;
+  rules_.clear_rewards();
   std::fill(rewards_mut(), rewards_mut() + num_agents(), 0.0f);
   set_done(false);
   set_truncated(false);
@@ -252,30 +208,15 @@ void MjPredatorPreyEnv::prey_actions() {
   PreyPolicy* policy = prey_policy_ ? prey_policy_.get() : builtin_prey_.get();
   for (int k = 0; k < config_.num_good; ++k) {
     const int i = na + k;
-    int a = 0;
-    if (policy) {
-      a = policy->act(k, world_obs(i), prey_obs_, rng_);
-      if (a < 0 || a >= kActions)
-        throw Error(std::string(kFamily) + ": the prey policy chose action " + std::to_string(a) + " for prey " +
-                    std::to_string(k) + " (valid 0.." + std::to_string(kActions - 1) + ")");
-    }
-    // environment.py _set_action, one-hot: u = (a[1] - a[2], a[3] - a[4]).
-    u_[2 * static_cast<std::size_t>(i)] = 0.0 + ((a == 1 ? 1.0 : 0.0) - (a == 2 ? 1.0 : 0.0));
-    u_[2 * static_cast<std::size_t>(i) + 1] = 0.0 + ((a == 3 ? 1.0 : 0.0) - (a == 4 ? 1.0 : 0.0));
+    const int a = prey_action(kFamily, policy, k, world_obs(i), world_obs_size(i), rng_);
+    mpe_action_u(&a, 1, u_.data() + 2 * static_cast<std::size_t>(i));
   }
 }
 
 void MjPredatorPreyEnv::step_discrete(const int* actions) {
   const int na = config_.num_adversaries;
-  for (int i = 0; i < na; ++i)
-    if (actions[i] < 0 || actions[i] >= kActions)
-      throw Error(std::string(kFamily) + ": action of agent " + std::to_string(i) + " is out of range: " +
-                  std::to_string(actions[i]) + " (valid 0.." + std::to_string(kActions - 1) + ")");
-  for (int i = 0; i < na; ++i) {
-    const int a = actions[i];
-    u_[2 * static_cast<std::size_t>(i)] = 0.0 + ((a == 1 ? 1.0 : 0.0) - (a == 2 ? 1.0 : 0.0));
-    u_[2 * static_cast<std::size_t>(i) + 1] = 0.0 + ((a == 3 ? 1.0 : 0.0) - (a == 4 ? 1.0 : 0.0));
-  }
+  check_mpe_actions(kFamily, actions, na);
+  mpe_action_u(actions, na, u_.data());
   prey_actions();
   advance();
 }
@@ -328,148 +269,51 @@ bool MjPredatorPreyEnv::is_collision(int a, int b) const {
   double pa[2], pb[2];
   entity_xy(a, pa);
   entity_xy(b, pb);
-  const double dx = pa[0] - pb[0], dy = pa[1] - pb[1];
-  const double dist = std::sqrt(dx * dx + dy * dy);
-  return dist < radius(a) + radius(b);
+  return TagRules::is_collision(pa, radius(a), pb, radius(b));
 }
 
-// The port's rewards (sim/mpe/simple_tag.cpp write_rewards).
+// The port's rewards (sim/mpe/tag_common.cpp); the predators' as floats.
 void MjPredatorPreyEnv::write_rewards() {
-  const int na = config_.num_adversaries, n = n_agents_;
-  int pairs = 0, caught = 0;
-  for (int g = na; g < n; ++g) {
-    int touching = 0;
-    for (int a = 0; a < na; ++a) touching += is_collision(g, a) ? 1 : 0;
-    pairs += touching;
-    caught += touching >= 2 ? 1 : 0;
-    double r = 0.0;
-    for (int t = 0; t < touching; ++t) r -= 10;
-    r -= MpeSimpleTagEnv::bound(std::fabs(pos(g, 0)));
-    r -= MpeSimpleTagEnv::bound(std::fabs(pos(g, 1)));
-    wrew_[static_cast<std::size_t>(g)] = r;
-  }
-  float* out = rewards_mut();
-  for (int a = 0; a < na; ++a) {
-    double r = 0.0;
-    if (config_.reward == MpeReward::kDense) {
-      for (int t = 0; t < pairs; ++t) r += 10;
-    } else {
-      r = static_cast<double>(caught);
-      r -= MpeSimpleTagEnv::bound(std::fabs(pos(a, 0)));
-      r -= MpeSimpleTagEnv::bound(std::fabs(pos(a, 1)));
-    }
-    wrew_[static_cast<std::size_t>(a)] = r;
-    out[a] = static_cast<float>(r);
-  }
+  read_world(pos_.data(), vel_.data());
+  rules_.reward(config_.reward, pos_.data(), radius_.data());
+  rules_.copy_rewards(num_agents(), rewards_mut());
 }
 
-// simple_tag observation of every agent; the predators' also as floats.
+// The port's observation of every agent; the predators' also as floats.
 void MjPredatorPreyEnv::write_observations() {
-  const int na = config_.num_adversaries, n = n_agents_;
-  for (int i = 0; i < n; ++i) {
-    double* o = wobs_.data() + obs_offset_[static_cast<std::size_t>(i)];
-    const double px = pos(i, 0), py = pos(i, 1);
-    int m = 0;
-    o[m++] = vel(i, 0);
-    o[m++] = vel(i, 1);
-    o[m++] = px;
-    o[m++] = py;
-    for (int l = 0; l < config_.num_obstacles; ++l) {
-      o[m++] = landmark_pos(l, 0) - px;
-      o[m++] = landmark_pos(l, 1) - py;
-    }
-    for (int j = 0; j < n; ++j) {
-      if (j == i) continue;
-      o[m++] = pos(j, 0) - px;
-      o[m++] = pos(j, 1) - py;
-    }
-    for (int j = na; j < n; ++j) {
-      if (j == i) continue;
-      o[m++] = vel(j, 0);
-      o[m++] = vel(j, 1);
-    }
-    if (i < na) {
-      float* f = obs_mut(i);
-      for (int k = 0; k < m; ++k) f[k] = static_cast<float>(o[k]);
-    }
-  }
+  read_world(pos_.data(), vel_.data());
+  rules_.observe(pos_.data(), vel_.data());
+  for (int i = 0; i < num_agents(); ++i) rules_.copy_obs(i, obs_mut(i));
 }
 
 // ------------------------------------------------------------------- state
 
 json MjPredatorPreyEnv::state() const {
-  json s = json::object();
-  s["env"] = kFamily;
-  s["params"] = config_.to_json();
-  s["step"] = step_;
-  json agents = json::array();
-  for (int i = 0; i < n_agents_; ++i)
-    agents.push_back(json{{"p_pos", {pos(i, 0), pos(i, 1)}}, {"p_vel", {vel(i, 0), vel(i, 1)}}});
-  s["agents"] = std::move(agents);
-  json landmarks = json::array();
-  for (int l = 0; l < config_.num_obstacles; ++l)
-    landmarks.push_back(json{{"p_pos", {landmark_pos(l, 0), landmark_pos(l, 1)}}});
-  s["landmarks"] = std::move(landmarks);
-  return s;
+  std::vector<double> p(pos_.size()), v(vel_.size());
+  read_world(p.data(), v.data());
+  return tag_state_json(kFamily, config_.to_json(), step_, rules_, p.data(), v.data());
 }
 
 void MjPredatorPreyEnv::set_state(const json& s) {
-  const std::string ctx = std::string(kFamily) + " state: ";
-  if (!s.is_object()) throw Error(ctx + "must be an object, got " + std::string(s.type_name()));
-  std::string known;
-  for (const char* k : kStateKeys) known += (known.empty() ? "" : ", ") + std::string(k);
-  for (auto it = s.begin(); it != s.end(); ++it)
-    if (std::none_of(std::begin(kStateKeys), std::end(kStateKeys), [&](const char* k) { return it.key() == k; }))
-      throw Error(ctx + "unknown key " + quoted(it.key()) + " (known: " + known + ")");
-  for (const char* k : kStateKeys)
-    if (!s.contains(k)) throw Error(ctx + "missing field " + quoted(k));
-  if (!s["env"].is_string() || s["env"].get<std::string>() != kFamily)
-    throw Error(ctx + "\"env\" must be \"" + kFamily + "\", got " + s["env"].dump());
-  check_state_params(ctx, config_.to_json(), MjPredatorPreyConfig::from_json(s["params"]).to_json());
-  const std::optional<int> step = json_integer<int>(s["step"]);
-  if (!step || *step < 0) throw Error(ctx + "\"step\" must be a non-negative integer, got " + s["step"].dump());
-
-  const auto na = static_cast<std::size_t>(n_agents_);
-  std::vector<double> p(2 * na), v(2 * na), lm(2 * static_cast<std::size_t>(config_.num_obstacles));
-  const json& ja = s["agents"];
-  if (!ja.is_array() || static_cast<int>(ja.size()) != n_agents_)
-    throw Error(ctx + "\"agents\" must be a list of " + std::to_string(n_agents_) + " agents (" +
-                std::to_string(config_.num_adversaries) + " predators, then " + std::to_string(config_.num_good) +
-                " prey), got " + (ja.is_array() ? std::to_string(ja.size()) + " entries" : ja.dump()));
-  for (std::size_t i = 0; i < na; ++i) {
-    const std::string name = "agents[" + std::to_string(i) + "]";
-    check_keys(ja[i], ctx, name, {"p_pos", "p_vel"});
-    read_vec2(ja[i]["p_pos"], ctx, name + ".p_pos", p.data() + 2 * i);
-    read_vec2(ja[i]["p_vel"], ctx, name + ".p_vel", v.data() + 2 * i);
-  }
-  const json& jl = s["landmarks"];
-  if (!jl.is_array() || static_cast<int>(jl.size()) != config_.num_obstacles)
-    throw Error(ctx + "\"landmarks\" must be a list of " + std::to_string(config_.num_obstacles) +
-                " landmarks, got " + (jl.is_array() ? std::to_string(jl.size()) + " entries" : jl.dump()));
-  for (std::size_t l = 0; l < lm.size() / 2; ++l) {
-    const std::string name = "landmarks[" + std::to_string(l) + "]";
-    check_keys(jl[l], ctx, name, {"p_pos"});
-    read_vec2(jl[l]["p_pos"], ctx, name + ".p_pos", lm.data() + 2 * l);
-  }
+  const TagState st = read_tag_state(
+      s, kFamily, config_.to_json(), [](const json& p) { return MjPredatorPreyConfig::from_json(p).to_json(); },
+      rules_);
 
   // Commit.
   mjModel* m = model_.get();
   mjData* d = data_.get();
   mj_resetData(m, d);
+  const auto na = static_cast<std::size_t>(n_agents_);
   for (std::size_t i = 0; i < na; ++i)
     for (int k = 0; k < 2; ++k) {
-      d->qpos[qadr_[i] + k] = p[2 * i + static_cast<std::size_t>(k)];
-      d->qvel[dadr_[i] + k] = v[2 * i + static_cast<std::size_t>(k)];
+      d->qpos[qadr_[i] + k] = st.pos[2 * i + static_cast<std::size_t>(k)];
+      d->qvel[dadr_[i] + k] = st.vel[2 * i + static_cast<std::size_t>(k)];
     }
-  for (std::size_t l = 0; l < lm.size() / 2; ++l)
-    for (int k = 0; k < 2; ++k) d->mocap_pos[3 * landmark_mocap_[l] + k] = lm[2 * l + static_cast<std::size_t>(k)];
+  for (std::size_t l = 0; l < landmark_mocap_.size(); ++l)
+    for (int k = 0; k < 2; ++k)
+      d->mocap_pos[3 * landmark_mocap_[l] + k] = st.pos[2 * (na + l) + static_cast<std::size_t>(k)];
   mj_forward(m, d);
-  step_ = *step;
-  std::fill(wrew_.begin(), wrew_.end(), 0.0);
-  std::fill(rewards_mut(), rewards_mut() + num_agents(), 0.0f);
-  set_done(false);
-  set_truncated(false);
-  write_observations();
+  restart(st.step);
 }
 
 }  // namespace seac::sim

@@ -83,7 +83,7 @@
 
 #include "sim/env.h"
 #include "sim/mpe/prey.h"
-#include "sim/mpe/simple_tag.h"
+#include "sim/mpe/tag_common.h"
 #include "sim/physics/mujoco_util.h"
 #include "sim/physics/params.h"
 
@@ -110,7 +110,7 @@ struct MjPredatorPreyConfig {
 
 class MjPredatorPreyEnv final : public Env {
  public:
-  static constexpr int kActions = 5;  // MPE's discrete set: none, +x, -x, +y, -y
+  static constexpr int kActions = kMpeActions;  // MPE's discrete set: none, +x, -x, +y, -y
 
   explicit MjPredatorPreyEnv(MjPredatorPreyConfig config);
 
@@ -124,7 +124,7 @@ class MjPredatorPreyEnv final : public Env {
 
   // Replaces the built-in prey behaviour (nullptr restores it).
   void set_prey_policy(std::shared_ptr<PreyPolicy> policy) { prey_policy_ = std::move(policy); }
-  PreyObsLayout prey_layout() const { return {config_.num_adversaries, config_.num_good, config_.num_obstacles}; }
+  PreyObsLayout prey_layout() const { return rules_.prey_layout(); }
 
   const MjPredatorPreyConfig& config() const { return config_; }
   // The MuJoCo scene, for rendering (read only).
@@ -134,12 +134,12 @@ class MjPredatorPreyEnv final : public Env {
   int substeps() const { return substeps_; }
 
   // World agents: predators 0..num_adversaries-1, then the prey.
-  int num_world_agents() const { return n_agents_; }
+  int num_world_agents() const { return rules_.num_agents(); }
   // Float64 observation of world agent i (world_obs_size(i) values) and the
   // float64 rewards of the last step, one per world agent (as the port's).
-  const double* world_obs(int i) const { return wobs_.data() + obs_offset_[static_cast<std::size_t>(i)]; }
-  int world_obs_size(int i) const { return i < config_.num_adversaries ? pred_obs_ : prey_obs_; }
-  const double* world_rewards() const { return wrew_.data(); }
+  const double* world_obs(int i) const { return rules_.obs(i); }
+  int world_obs_size(int i) const { return rules_.obs_size(i); }
+  const double* world_rewards() const { return rules_.rewards(); }
 
   // Agent positions / velocities (x, y) and landmark positions, read off
   // MuJoCo's state.
@@ -168,14 +168,18 @@ class MjPredatorPreyEnv final : public Env {
   void prey_actions();  // fills u_ of the prey from the policy
   void advance();       // the step with u_ set for every world agent
   void write_rewards();
+  void restart(int step);  // rewards cleared, not done or truncated, observations written
   void entity_xy(int e, double* out) const;
+  // Every entity's position and every agent's velocity off MuJoCo's state,
+  // laid out as the shared rules take them (2 per entity, 2 per agent).
+  void read_world(double* pos, double* vel) const;
 
   MjPredatorPreyConfig config_;
+  TagRules rules_;  // the port's observations and rewards (sim/mpe/tag_common.h)
   physics::ModelPtr model_;
   physics::DataPtr data_;
   int substeps_ = 5;
   int n_agents_ = 0, n_entities_ = 0;
-  int pred_obs_ = 0, prey_obs_ = 0;
   int step_ = 0;
   double damping_ = 0.25, dt_ = 0.1;
   std::shared_ptr<PreyPolicy> prey_policy_;   // set_prey_policy's, else
@@ -189,9 +193,7 @@ class MjPredatorPreyEnv final : public Env {
   // Scratch and outputs, allocated once.
   std::vector<double> u_;               // 2 per agent: the action as MPE's u (before accel)
   std::vector<float> box_;              // 2 per predator: Box actions after the clip
-  std::vector<double> wobs_;            // every agent's observation, concatenated
-  std::vector<std::size_t> obs_offset_;  // per agent: offset into wobs_
-  std::vector<double> wrew_;            // per agent
+  std::vector<double> pos_, vel_;       // read_world's: 2 per entity, 2 per agent
 };
 
 }  // namespace seac::sim

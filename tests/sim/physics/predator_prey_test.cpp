@@ -52,8 +52,10 @@ struct Sizes {
   int max_cycles = 25;
 };
 
-MpeTagConfig port_config(const Sizes& s) {
-  MpeTagConfig c;
+// The parameters both worlds have (the same names in both configs).
+template <typename Config>
+Config shared_config(const Sizes& s) {
+  Config c;
   c.num_adversaries = s.predators;
   c.num_good = s.prey;
   c.num_obstacles = s.landmarks;
@@ -63,14 +65,10 @@ MpeTagConfig port_config(const Sizes& s) {
   return c;
 }
 
+MpeTagConfig port_config(const Sizes& s) { return shared_config<MpeTagConfig>(s); }
+
 MjPredatorPreyConfig mj_config(const Sizes& s) {
-  MjPredatorPreyConfig c;
-  c.num_adversaries = s.predators;
-  c.num_good = s.prey;
-  c.num_obstacles = s.landmarks;
-  c.prey = s.prey_kind;
-  c.reward = s.reward;
-  c.max_cycles = s.max_cycles;
+  MjPredatorPreyConfig c = shared_config<MjPredatorPreyConfig>(s);
   c.control = s.control;
   return c;
 }

@@ -10,5 +10,6 @@ target_link_libraries(seac_agents
 # libopenblas0-openmp is installed (the reference BLAS otherwise).
 find_package(BLAS REQUIRED)
 target_link_libraries(seac_agents PRIVATE ${BLAS_LIBRARIES})
-# Lets the fast backend's Adam loop vectorise sqrt (errno is never read).
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/fast_backend.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# Lets the fast backends' Adam loop vectorise sqrt (errno is never read).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/kernels.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fast_backend.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/q_fast_backend.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

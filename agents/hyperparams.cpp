@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/q_net.h"
+
 namespace seac::agents {
 
 // `s` with line breaks and other control characters as escapes, so that an
@@ -102,7 +104,7 @@ std::string json_string(const std::string& key, const nlohmann::json& v) {
 
 // One table drives to_json, update_from_json and set(): each entry knows its
 // key and how to read/write its field.
-enum class Kind { kDouble, kInt, kBool, kAlgo, kBackend };
+enum class Kind { kDouble, kInt, kBool, kAlgo, kBackend, kTargets };
 struct Field {
   const char* key;
   Kind kind;
@@ -134,7 +136,21 @@ const Field kFields[] = {
     {"num_processes", Kind::kInt, nullptr, &Hyperparams::num_processes},
     {"num_steps", Kind::kInt, nullptr, &Hyperparams::num_steps},
     {"hidden", Kind::kInt, nullptr, &Hyperparams::hidden},
+    {"targets", Kind::kTargets},
+    {"tau", Kind::kDouble, &Hyperparams::tau},
+    {"buffer_capacity", Kind::kInt, nullptr, &Hyperparams::buffer_capacity},
+    {"batch_size", Kind::kInt, nullptr, &Hyperparams::batch_size},
+    {"epsilon", Kind::kDouble, &Hyperparams::epsilon},
+    {"goal_epsilon", Kind::kDouble, &Hyperparams::goal_epsilon},
+    {"epsilon_decay", Kind::kDouble, &Hyperparams::epsilon_decay},
+    {"epsilon_anneal_slow", Kind::kBool, nullptr, nullptr, &Hyperparams::epsilon_anneal_slow},
+    {"epsilon_steps", Kind::kInt, nullptr, &Hyperparams::epsilon_steps},
+    {"warmup", Kind::kInt, nullptr, &Hyperparams::warmup},
+    {"done_mask", Kind::kBool, nullptr, nullptr, &Hyperparams::done_mask},
 };
+
+// The four target kinds of agents/q_net.h, by name.
+std::string checked_targets(const std::string& s) { return targets_name(parse_targets(s)); }
 
 const Field& find_field(const std::string& key) {
   for (const Field& f : kFields)
@@ -151,6 +167,8 @@ std::string algo_name(Algo a) {
     case Algo::kSeac: return "seac";
     case Algo::kIac: return "iac";
     case Algo::kSnac: return "snac";
+    case Algo::kIql: return "iql";
+    case Algo::kSeql: return "seql";
   }
   return "?";
 }
@@ -159,7 +177,22 @@ Algo parse_algo(const std::string& s) {
   if (s == "seac") return Algo::kSeac;
   if (s == "iac") return Algo::kIac;
   if (s == "snac") return Algo::kSnac;
-  throw std::runtime_error(one_line("hyperparameter algo: expected seac, iac or snac, got '" + s + "'"));
+  if (s == "iql") return Algo::kIql;
+  if (s == "seql") return Algo::kSeql;
+  throw std::runtime_error(one_line("hyperparameter algo: expected seac, iac, snac, iql or seql, got '" + s + "'"));
+}
+
+Hyperparams Hyperparams::for_algo(Algo a) {
+  Hyperparams hp;
+  hp.algo = a;
+  if (is_q_learner(a)) {
+    hp.lr = 1e-4;
+    hp.adam_eps = 1e-8;
+    hp.hidden = 128;
+    hp.num_processes = 1;
+    hp.num_steps = 1;
+  }
+  return hp;
 }
 
 std::string backend_name(Backend b) {
@@ -185,6 +218,7 @@ nlohmann::json Hyperparams::to_json() const {
       case Kind::kBool: j[f.key] = this->*f.b; break;
       case Kind::kAlgo: j[f.key] = algo_name(algo); break;
       case Kind::kBackend: j[f.key] = backend_name(backend); break;
+      case Kind::kTargets: j[f.key] = targets; break;
     }
   }
   return j;
@@ -202,6 +236,7 @@ void Hyperparams::update_from_json(const nlohmann::json& j) {
       case Kind::kBool: next.*f.b = json_bool(f.key, it.value()); break;
       case Kind::kAlgo: next.algo = parse_algo(json_string(f.key, it.value())); break;
       case Kind::kBackend: next.backend = parse_backend(json_string(f.key, it.value())); break;
+      case Kind::kTargets: next.targets = checked_targets(json_string(f.key, it.value())); break;
     }
   }
   *this = next;
@@ -215,6 +250,7 @@ void Hyperparams::set(const std::string& key, const std::string& value) {
     case Kind::kBool: this->*f.b = parse_bool(f.key, value); break;
     case Kind::kAlgo: algo = parse_algo(value); break;
     case Kind::kBackend: backend = parse_backend(value); break;
+    case Kind::kTargets: targets = checked_targets(value); break;
   }
 }
 
@@ -239,6 +275,19 @@ void Hyperparams::validate() const {
   check(num_processes >= 1 && num_processes <= kMaxProcesses, "num_processes", num_processes, "in [1, 1024]");
   check(num_steps >= 1 && num_steps <= kMaxSteps, "num_steps", num_steps, "in [1, 10000]");
   check(hidden >= 1 && hidden <= 4096, "hidden", hidden, "in [1, 4096]");
+  checked_targets(targets);
+  check(tau > 0 && tau <= 1, "tau", tau, "in (0, 1]");
+  check(buffer_capacity >= 1 && buffer_capacity <= 100'000'000, "buffer_capacity", buffer_capacity,
+        "in [1, 100000000]");
+  check(batch_size >= 1 && batch_size <= 65536, "batch_size", batch_size, "in [1, 65536]");
+  if (batch_size > buffer_capacity)
+    fail("batch_size", "must be <= buffer_capacity (" + std::to_string(buffer_capacity) + "), got " +
+                           std::to_string(batch_size));
+  check(epsilon >= 0 && epsilon <= 1, "epsilon", epsilon, "in [0, 1]");
+  check(goal_epsilon > 0 && goal_epsilon <= 1, "goal_epsilon", goal_epsilon, "in (0, 1]");
+  check(epsilon_decay > 0, "epsilon_decay", epsilon_decay, "> 0");
+  check(epsilon_steps >= 0, "epsilon_steps", epsilon_steps, ">= 0 (0: the run's)");
+  check(warmup >= 0, "warmup", warmup, ">= 0");
 }
 
 }  // namespace seac::agents

@@ -1,5 +1,7 @@
-// Every hyperparameter of the learners in one struct, defaults from the SEAC
-// paper's Table 3 and upstream seac/a2c.py.
+// Every hyperparameter of the learners in one struct: the actor-critics'
+// defaults from the SEAC paper's Table 3 and upstream seac/a2c.py, the
+// Q-learners' (IQL, SEQL) from upstream seac/seql/train.py, which
+// Hyperparams::for_algo applies.
 #pragma once
 
 #include <string>
@@ -12,7 +14,10 @@ namespace seac::agents {
 // \xNN), so that an error message quoting outside input stays one line.
 std::string one_line(const std::string& s);
 
-enum class Algo { kSeac, kIac, kSnac };
+enum class Algo { kSeac, kIac, kSnac, kIql, kSeql };
+
+// IQL and SEQL (the DQN learners of agents/dqn_learner.cpp).
+inline bool is_q_learner(Algo a) { return a == Algo::kIql || a == Algo::kSeql; }
 
 // How the networks are computed. `fast`: hand-written forward/backward and
 // Adam on OpenBLAS (the default, for speed); `torch`: LibTorch modules,
@@ -46,7 +51,28 @@ struct Hyperparams {
   double reward_scale = 1.0;
   int num_processes = 4;         // parallel environments
   int num_steps = 5;             // n-step rollout length
-  int hidden = 64;               // width of both hidden layers
+  int hidden = 64;               // width of both hidden layers (IQL/SEQL: 128, upstream's hidden_dim)
+
+  // IQL / SEQL only (upstream seql/train.py's arguments; the Q-learners also
+  // use lr, adam_eps, gamma, max_grad_norm, seac_coef as SEQL's lambda
+  // (upstream's shared_lambda), hidden, num_processes (1, as upstream) and
+  // num_steps (upstream's steps_per_update)).
+  std::string targets = "simple";  // simple | double | our-double | our-clipped
+  double tau = 0.05;               // soft target update per update
+  int buffer_capacity = 1'000'000; // transitions per agent
+  int batch_size = 128;            // transitions per update (SEQL: batch_size / N from each agent)
+  double epsilon = 1.0;            // initial exploration rate
+  double goal_epsilon = 0.01;      // reached after epsilon_steps act calls
+  double epsilon_decay = 10;       // epsilon_anneal_slow's schedule parameter
+  bool epsilon_anneal_slow = false;
+  int epsilon_steps = 0;           // act calls over which epsilon anneals (0: the run's, steps / num_processes)
+  int warmup = 5000;               // random-action transitions before learning (upstream's fill_buffer(5000))
+  bool done_mask = false;          // (1 - done) on the bootstrap; upstream comments it out (false)
+
+  // The defaults for `algo`: the struct's defaults, and for IQL/SEQL lr 1e-4,
+  // adam_eps 1e-8 (torch.optim.Adam's), hidden 128, num_processes 1,
+  // num_steps 1 (upstream seql/train.py).
+  static Hyperparams for_algo(Algo algo);
 
   // JSON with every key (algo as "seac"/"iac"/"snac").
   nlohmann::json to_json() const;

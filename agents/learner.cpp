@@ -77,6 +77,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/learner_file.h"
 #include "agents/learner_internal.h"
 #include "agents/net.h"
 #include "agents/returns.h"
@@ -85,7 +86,6 @@
 namespace seac::agents {
 namespace {
 
-constexpr char kMagic[8] = {'S', 'E', 'A', 'C', 'L', 'R', 'N', '1'};
 // Version 2 added the policy kind (0 Categorical, 1 diagonal Gaussian) and
 // its head size after the algorithm, and the float actions of a continuous
 // rollout after the integer ones. Version 1 files are Categorical.
@@ -96,85 +96,6 @@ constexpr std::uint8_t kKindDiscrete = 0, kKindGaussian = 1;
 std::string describe_policy(bool continuous, int head) {
   return continuous ? std::to_string(head) + "-dimensional Box" : std::to_string(head) + " actions";
 }
-constexpr std::uint64_t kEvalStream = 0x5eac5eac5eac5eacULL;
-
-std::uint64_t fnv1a(const char* data, std::size_t n) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= static_cast<unsigned char>(data[i]);
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-
-class Writer {
- public:
-  template <typename T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    buf_.append(reinterpret_cast<const char*>(&v), sizeof(T));
-  }
-  template <typename T>
-  void vec(const std::vector<T>& v) {
-    pod<std::uint64_t>(v.size());
-    // an empty vector's data() may be null (the other kind's actions)
-    if (!v.empty()) buf_.append(reinterpret_cast<const char*>(v.data()), sizeof(T) * v.size());
-  }
-  void str(const std::string& s) {
-    pod<std::uint64_t>(s.size());
-    buf_.append(s);
-  }
-  std::string& bytes() { return buf_; }
-
- private:
-  std::string buf_;
-};
-
-class Reader {
- public:
-  Reader(const std::string& buf, std::string path) : buf_(buf), path_(std::move(path)) {}
-  template <typename T>
-  T pod() {
-    need(sizeof(T));
-    T v;
-    std::memcpy(&v, buf_.data() + pos_, sizeof(T));
-    pos_ += sizeof(T);
-    return v;
-  }
-  template <typename T>
-  std::vector<T> vec(std::size_t expected, const char* what) {
-    const auto n = pod<std::uint64_t>();
-    if (n != expected)
-      fail(std::string(what) + " has " + std::to_string(n) + " values, the learner expects " +
-           std::to_string(expected));
-    need(sizeof(T) * n);
-    std::vector<T> v(n);
-    if (n > 0) std::memcpy(v.data(), buf_.data() + pos_, sizeof(T) * n);
-    pos_ += sizeof(T) * n;
-    return v;
-  }
-  std::string str() {
-    const auto n = pod<std::uint64_t>();
-    need(n);
-    std::string s = buf_.substr(pos_, n);
-    pos_ += n;
-    return s;
-  }
-  bool at_checksum() const { return pos_ + 8 == buf_.size(); }
-  [[noreturn]] void fail(const std::string& what) const {
-    // `what` may quote bytes of the file (a stored algorithm name).
-    throw std::runtime_error(one_line("checkpoint '" + path_ + "': " + what));
-  }
-
- private:
-  void need(std::size_t n) const {
-    if (n > buf_.size() - pos_) fail("truncated");
-  }
-  const std::string& buf_;
-  std::string path_;
-  std::size_t pos_ = 8;  // after the magic
-};
-
 class LearnerImpl final : public Learner {
  public:
   LearnerImpl(const Hyperparams& hp, const LearnerShape& shape, std::uint64_t seed)
@@ -275,7 +196,7 @@ class LearnerImpl final : public Learner {
   }
 
   void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
-               const std::uint8_t* truncated) override {
+               const std::uint8_t* truncated, const float* /*final_obs*/) override {
     if (!acted_) throw std::runtime_error("learner observe(): act() was not called for this step");
     const int t = step_;
     const auto scale = static_cast<float>(hp_.reward_scale);
@@ -698,6 +619,7 @@ std::unique_ptr<Learner> Learner::create(const Hyperparams& hp, const LearnerSha
     throw std::runtime_error("learner shape: num_envs " + std::to_string(shape.num_envs) +
                              " differs from hyperparameter num_processes " +
                              std::to_string(hp.num_processes));
+  if (is_q_learner(hp.algo)) return make_dqn_learner(hp, shape, seed);
   // Sizes no task needs, which would exhaust memory, are refused before
   // anything is allocated: the rollout observations and the parameters of
   // all networks must each fit in 2^26 floats (256 MiB).

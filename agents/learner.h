@@ -1,5 +1,6 @@
-// The learner interface the training loop drives: SEAC, IAC and SNAC (and
-// later SEQL/IQL) are separate implementations behind it.
+// The learner interface the training loop drives: the actor-critics (SEAC,
+// IAC, SNAC; agents/learner.cpp) and the Q-learners (IQL, SEQL;
+// agents/dqn_learner.cpp) are separate implementations behind it.
 //
 // One learner holds every agent of one task: their networks, optimisers,
 // rollout storage and its own random generator (for sampling actions). It is
@@ -10,7 +11,8 @@
 //     for t in 0..num_steps-1:
 //       learner.act(actions);                // samples for the current obs
 //       venv.step(actions);
-//       learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated());
+//       learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated(),
+//                       venv.final_obs());
 //     stats = learner.update();              // returns, losses, optimiser steps
 //
 // No LibTorch type appears in this header; implementations keep torch in
@@ -41,7 +43,13 @@ struct UpdateStats {
   float importance_weight_min = 0;
   float importance_weight_max = 0;
   float importance_weight_frac_above_10 = 0;  // fraction of those weights > 10 (before any is_clip)
+  // False when the update took no optimiser step (a Q-learner before its
+  // warm-up is done): the stats are then empty and not logged.
+  bool optimised = true;
 };
+// IQL / SEQL fill value_loss (own transitions' mean squared TD error),
+// seac_value_loss (SEQL: the other agents' transitions', unweighted; IQL 0)
+// and grad_norm; their policy_loss, entropy and seac_policy_loss are empty.
 
 // Exactly one of num_actions (a Categorical policy over Discrete(n)) and
 // action_dim (a diagonal Gaussian policy over a Box of that many floats) is
@@ -84,9 +92,17 @@ class Learner {
   virtual void act(float* actions) = 0;
   // Records the step's result: next observations `[env][agent][feature]`,
   // rewards `[env][agent]`, `ended[env]` (episode over, by env or limit) and
-  // `truncated[env]` (the end was a time limit: bootstrap).
+  // `truncated[env]` (the end was a time limit: bootstrap). `final_obs`
+  // `[env][agent][feature]` holds, for every env that ended, the episode's
+  // last observation (before the automatic reset; sim::VectorEnv::final_obs):
+  // the Q-learners store it as the transition's next state and throw
+  // std::runtime_error without it; the actor-critics ignore it.
   virtual void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
-                       const std::uint8_t* truncated) = 0;
+                       const std::uint8_t* truncated, const float* final_obs) = 0;
+  void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
+               const std::uint8_t* truncated) {
+    observe(next_obs, rewards, ended, truncated, nullptr);
+  }
   // After num_steps observe() calls: computes returns, updates every agent,
   // and makes the last observations the start of the next rollout.
   virtual UpdateStats update() = 0;
@@ -104,6 +120,7 @@ class Learner {
   // `[n][agent][head()]` (logits, or Gaussian means) and values `[n][agent]`
   // (no autograd).
   virtual void forward_eval(const float* obs, int n, float* head, float* values) = 0;
+  // Q-learners: the head is the Q-values and the values are max_a Q.
   // Continuous learners: every agent's log standard deviations
   // `[agent][action_dim]` (state-independent parameters). Throws for a
   // discrete learner.

@@ -22,6 +22,7 @@ VectorEnv::VectorEnv(std::vector<std::unique_ptr<Env>> envs, int time_limit)
   const std::size_t n = envs_.size();
   const auto agents = static_cast<std::size_t>(first.num_agents());
   obs_.assign(n * agents * static_cast<std::size_t>(first.obs_size()), 0.0f);
+  final_obs_.assign(obs_.size(), 0.0f);
   rewards_.assign(n * agents, 0.0f);
   returns_.assign(n * agents, 0.0f);
   ended_.assign(n, 0);
@@ -78,6 +79,8 @@ void VectorEnv::step(Actions actions) {
       finished_.push_back(std::move(s));
       std::fill(ret, ret + agents, 0.0f);
       steps_[ui] = 0;
+      const std::size_t block = static_cast<std::size_t>(agents) * e.obs_size();
+      std::memcpy(final_obs_.data() + ui * block, e.obs_all(), block * sizeof(float));
       e.reset();
     }
     copy_obs(i);

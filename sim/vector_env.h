@@ -56,6 +56,11 @@ class VectorEnv {
   const float* obs() const { return obs_.data(); }
   // `[env][agent]` rewards of the last step.
   const float* rewards() const { return rewards_.data(); }
+  // `[env][agent][feature]`: for a copy whose last step ended its episode,
+  // that episode's last observation (before the automatic reset); other
+  // copies' slots hold an earlier episode's or zeros. The Q-learners store it
+  // as the transition's next state.
+  const float* final_obs() const { return final_obs_.data(); }
   // `[env]`: 1 if the last step ended the copy's episode (by the env or the limit).
   const std::uint8_t* ended() const { return ended_.data(); }
   // `[env]`: 1 if the end was the time limit's, not the environment's (bootstrap).
@@ -80,7 +85,7 @@ class VectorEnv {
 
   std::vector<std::unique_ptr<Env>> envs_;
   int time_limit_;
-  std::vector<float> obs_, rewards_, returns_;
+  std::vector<float> obs_, final_obs_, rewards_, returns_;
   std::vector<std::uint8_t> ended_, truncated_;
   std::vector<int> steps_;
   std::vector<EpisodeStats> finished_;

@@ -20,7 +20,7 @@ std::vector<CLI::Option*> add_run_options(CLI::App& app, RunOptions& o) {
   v.push_back(app.add_option("--time-limit", o.time_limit,
                              "SEAC TimeLimit wrapper in steps, 0 for none (default: the preset's; with --env "
                              "25 for Foraging and mpe- ids as upstream, else 0)"));
-  v.push_back(app.add_option("--algo", o.algo, "seac | iac | snac")->capture_default_str());
+  v.push_back(app.add_option("--algo", o.algo, "seac | iac | snac | iql | seql")->capture_default_str());
   v.push_back(app.add_option("--steps", o.steps, "budget in timesteps over all env copies (e.g. 5e7)"));
   v.push_back(app.add_option("--seed", o.seed, "seed: env copy i gets seed+i")->capture_default_str());
   v.push_back(app.add_option("--set", o.sets,
@@ -60,7 +60,9 @@ train::TrainConfig make_config(const RunOptions& o, const std::string& default_s
     c.env_args.insert(c.env_args.begin(), p.env_args.begin(), p.env_args.end());
     sets.insert(sets.begin(), p.sets.begin(), p.sets.end());
   }
-  c.hp.algo = agents::parse_algo(o.algo);
+  // IQL / SEQL start from upstream seql's defaults (lr, hidden, ...), which
+  // the preset's and the user's --set then override.
+  c.hp = agents::Hyperparams::for_algo(agents::parse_algo(o.algo));
   c.seed = o.seed;
   c.steps = train::parse_int_field("--steps", steps);
   for (const auto& kv : sets) {
@@ -71,6 +73,7 @@ train::TrainConfig make_config(const RunOptions& o, const std::string& default_s
       throw std::runtime_error("--set algo=...: choose the algorithm with --algo (got '" + kv + "')");
     c.set(kv.substr(0, eq), kv.substr(eq + 1));
   }
+  c.resolve_defaults();
   c.validate();
   return c;
 }

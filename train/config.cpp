@@ -1,6 +1,8 @@
 #include "train/config.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -70,6 +72,13 @@ void TrainConfig::set(const std::string& key, const std::string& value) {
       for (const auto& k : trainer_keys()) keys += (keys.empty() ? "" : ", ") + k;
       throw std::runtime_error(std::string(e.what()) + " (trainer keys: " + keys + ")");
     }
+  }
+}
+
+void TrainConfig::resolve_defaults() {
+  if (agents::is_q_learner(hp.algo) && hp.epsilon_steps == 0 && hp.num_processes > 0) {
+    const std::int64_t calls = steps / hp.num_processes;
+    hp.epsilon_steps = static_cast<int>(std::clamp<std::int64_t>(calls, 1, std::numeric_limits<int>::max()));
   }
 }
 

@@ -36,6 +36,10 @@ struct TrainConfig {
   // Sets a trainer key or a hyperparameter from a command-line string; throws
   // std::runtime_error for an unknown key or a bad value.
   void set(const std::string& key, const std::string& value);
+  // Fills what depends on the budget: an IQL/SEQL epsilon_steps of 0 becomes
+  // the run's act() calls, steps / num_processes (upstream anneals epsilon
+  // over its whole run).
+  void resolve_defaults();
   // Throws std::runtime_error naming the field and value.
   void validate() const;
 

@@ -28,6 +28,7 @@ void MetricsWindow::clear() {
   length_sum = 0;
   updates = 0;
   loss_sum.assign(loss_names().size(), std::vector<double>(static_cast<std::size_t>(num_agents), 0.0));
+  loss_updates.assign(loss_names().size(), 0);
   iw_mean_sum = 0;
   iw_min = 0;
   iw_max = 0;
@@ -47,10 +48,13 @@ void MetricsWindow::add_episode(const sim::EpisodeStats& ep) {
 }
 
 void MetricsWindow::add_update(const agents::UpdateStats& s) {
+  if (!s.optimised) return;
   const std::vector<const std::vector<float>*> per_agent = {&s.policy_loss,      &s.value_loss,      &s.entropy,
                                                             &s.seac_policy_loss, &s.seac_value_loss, &s.grad_norm};
   for (std::size_t k = 0; k < per_agent.size(); ++k) {
     const auto& v = *per_agent[k];
+    if (v.empty()) continue;  // a loss this learner does not have (IQL/SEQL: policy_loss, entropy, ...)
+    ++loss_updates[k];
     for (int a = 0; a < num_agents && a < static_cast<int>(v.size()); ++a)
       loss_sum[k][static_cast<std::size_t>(a)] += v[static_cast<std::size_t>(a)];
   }
@@ -69,7 +73,7 @@ void MetricsWindow::add_update(const agents::UpdateStats& s) {
 json MetricsWindow::to_json() const {
   return {{"num_agents", num_agents}, {"episodes", episodes}, {"return_sum", return_sum},
           {"agent_return_sum", agent_return_sum}, {"length_sum", length_sum}, {"updates", updates},
-          {"loss_sum", loss_sum}, {"iw_mean_sum", iw_mean_sum}, {"iw_min", iw_min}, {"iw_max", iw_max},
+          {"loss_sum", loss_sum}, {"loss_updates", loss_updates}, {"iw_mean_sum", iw_mean_sum}, {"iw_min", iw_min}, {"iw_max", iw_max},
           {"iw_frac_sum", iw_frac_sum}};
 }
 
@@ -92,12 +96,24 @@ void MetricsWindow::from_json(const json& j) {
     w.length_sum = j.at("length_sum").get<double>();
     w.updates = integer("updates");
     w.loss_sum = j.at("loss_sum").get<std::vector<std::vector<double>>>();
+    // absent in checkpoints written before IQL/SEQL: every loss in every update
+    if (j.contains("loss_updates")) {
+      w.loss_updates.clear();
+      for (const auto& x : j.at("loss_updates")) {
+        const auto n = sim::json_integer<std::int64_t>(x);
+        if (!n || *n < 0 || *n > w.updates) throw std::runtime_error("metrics window: bad loss_updates " + x.dump());
+        w.loss_updates.push_back(*n);
+      }
+    } else {
+      w.loss_updates.assign(loss_names().size(), w.updates);
+    }
     w.iw_mean_sum = j.at("iw_mean_sum").get<double>();
     w.iw_min = j.at("iw_min").get<double>();
     w.iw_max = j.at("iw_max").get<double>();
     // absent in checkpoints written before the column existed
     w.iw_frac_sum = j.contains("iw_frac_sum") ? j.at("iw_frac_sum").get<double>() : 0.0;
-    if (w.agent_return_sum.size() != static_cast<std::size_t>(num_agents) || w.loss_sum.size() != loss_names().size())
+    if (w.agent_return_sum.size() != static_cast<std::size_t>(num_agents) || w.loss_sum.size() != loss_names().size() ||
+        w.loss_updates.size() != loss_names().size())
       throw std::runtime_error("metrics window: wrong sizes");
     for (const auto& v : w.loss_sum)
       if (v.size() != static_cast<std::size_t>(num_agents)) throw std::runtime_error("metrics window: wrong sizes");
@@ -142,8 +158,10 @@ std::vector<std::pair<std::string, std::optional<double>>> metrics_values(const 
   const bool ups = w.updates > 0;
   const auto nu = static_cast<double>(w.updates);
   for (int a = 0; a < w.num_agents; ++a)
-    for (std::size_t k = 0; k < loss_names().size(); ++k)
-      v.push_back(ups ? opt(w.loss_sum[k][static_cast<std::size_t>(a)] / nu) : std::nullopt);
+    for (std::size_t k = 0; k < loss_names().size(); ++k) {
+      const auto n = static_cast<double>(w.loss_updates[k]);
+      v.push_back(n > 0 ? opt(w.loss_sum[k][static_cast<std::size_t>(a)] / n) : std::nullopt);
+    }
   v.push_back(ups ? opt(w.iw_mean_sum / nu) : std::nullopt);
   v.push_back(ups ? opt(w.iw_min) : std::nullopt);
   v.push_back(ups ? opt(w.iw_max) : std::nullopt);

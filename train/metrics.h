@@ -8,7 +8,10 @@
 //   episode_length                          mean episode length
 //   eval/return_mean, eval/return_std       evaluation at this row (empty if none)
 //   agent<i>/{policy_loss, value_loss, entropy, seac_policy_loss, seac_value_loss, grad_norm}
-//                                           means over the updates since the last row
+//                                           means over the updates since the last row that
+//                                           have the loss (empty where none has: IQL/SEQL
+//                                           report value_loss, seac_value_loss and grad_norm;
+//                                           updates before their warm-up is done are not counted)
 //   importance_weight/{mean, min, max}      mean of per-update means, min of mins, max of maxes
 //   importance_weight/frac_above_10         share of the weights above 10 (before any is_clip),
 //                                           mean over the updates (equal sample counts)
@@ -46,6 +49,7 @@ struct MetricsWindow {
   double length_sum = 0;
   std::int64_t updates = 0;
   std::vector<std::vector<double>> loss_sum;  // [loss][agent]
+  std::vector<std::int64_t> loss_updates;     // [loss]: updates that reported it (the column's divisor)
   double iw_mean_sum = 0, iw_min = 0, iw_max = 0, iw_frac_sum = 0;
 
   nlohmann::json to_json() const;

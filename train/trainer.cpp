@@ -260,7 +260,7 @@ class Session {
         else
           learner.act(actions.ints());
         venv.step(actions);
-        learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated());
+        learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated(), venv.final_obs());
         for (const auto& ep : venv.finished()) window_.add_episode(ep);
         if (!truncation_checked_) count_truncations(venv);
       }

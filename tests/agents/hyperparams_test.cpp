@@ -38,12 +38,57 @@ TEST_CASE("hyperparams: JSON round trip", "[agents][hyperparams]") {
   const nlohmann::json j = hp.to_json();
   CHECK(j.at("algo") == "snac");
   CHECK(j.at("backend") == "torch");
-  CHECK(j.size() == 18);
+  CHECK(j.size() == 29);
   Hyperparams back;
   back.update_from_json(j);
   CHECK(back.to_json() == j);
   CHECK(back.algo == Algo::kSnac);
   CHECK(back.num_steps == 7);
+}
+
+TEST_CASE("hyperparams: IQL and SEQL start from upstream seql's defaults", "[agents][hyperparams]") {
+  const Hyperparams q = Hyperparams::for_algo(Algo::kSeql);
+  CHECK(q.algo == Algo::kSeql);
+  CHECK(q.lr == 1e-4);
+  CHECK(q.adam_eps == 1e-8);
+  CHECK(q.hidden == 128);
+  CHECK(q.num_processes == 1);
+  CHECK(q.num_steps == 1);
+  CHECK(q.targets == "simple");
+  CHECK(q.tau == 0.05);
+  CHECK(q.buffer_capacity == 1000000);
+  CHECK(q.batch_size == 128);
+  CHECK(q.epsilon == 1.0);
+  CHECK(q.goal_epsilon == 0.01);
+  CHECK(q.warmup == 5000);
+  CHECK_FALSE(q.done_mask);
+  CHECK(q.seac_coef == 1.0);
+  CHECK(q.max_grad_norm == 0.5);
+  // the actor-critics keep theirs
+  const Hyperparams a = Hyperparams::for_algo(Algo::kIac);
+  CHECK(a.lr == 3e-4);
+  CHECK(a.hidden == 64);
+  CHECK(a.num_processes == 4);
+  CHECK(parse_algo("iql") == Algo::kIql);
+  CHECK(algo_name(Algo::kSeql) == "seql");
+}
+
+TEST_CASE("hyperparams: the Q-learners' keys are checked", "[agents][hyperparams]") {
+  Hyperparams hp = Hyperparams::for_algo(Algo::kIql);
+  CHECK_THROWS_WITH(hp.set("targets", "triple"), Contains("targets") && Contains("'triple'"));
+  hp.set("targets", "our-clipped");
+  CHECK(hp.targets == "our-clipped");
+  CHECK_THROWS_WITH(hp.update_from_json({{"targets", "dueling"}}), Contains("targets") && Contains("dueling"));
+  hp.buffer_capacity = 100;
+  hp.batch_size = 128;
+  CHECK_THROWS_WITH(hp.validate(), Contains("batch_size") && Contains("buffer_capacity (100)") && Contains("128"));
+  hp.buffer_capacity = 1000;
+  CHECK_NOTHROW(hp.validate());
+  hp.tau = 0;
+  CHECK_THROWS_WITH(hp.validate(), Contains("tau"));
+  hp.tau = 0.05;
+  hp.epsilon = 1.5;
+  CHECK_THROWS_WITH(hp.validate(), Contains("epsilon") && Contains("1.5"));
 }
 
 TEST_CASE("hyperparams: update_from_json errors name key and value", "[agents][hyperparams]") {

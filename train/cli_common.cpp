@@ -38,7 +38,9 @@ train::TrainConfig make_config(const RunOptions& o, const std::string& default_s
     c.preset = p.name;
     c.env_id = p.env_id;
     c.time_limit = p.time_limit;
-    if (steps.empty()) steps = default_steps.empty() ? std::to_string(p.steps) : default_steps;
+    const bool q = agents::is_q_learner(agents::parse_algo(o.algo));
+    if (steps.empty())
+      steps = default_steps.empty() ? std::to_string(q && p.q_steps > 0 ? p.q_steps : p.steps) : default_steps;
   } else if (!o.env.empty()) {
     c.env_id = o.env;
     // SEAC's 25-step TimeLimit: foraging (as upstream's LBF configs) and MPE
@@ -59,6 +61,8 @@ train::TrainConfig make_config(const RunOptions& o, const std::string& default_s
     const train::Preset& p = train::find_preset(o.preset);
     c.env_args.insert(c.env_args.begin(), p.env_args.begin(), p.env_args.end());
     sets.insert(sets.begin(), p.sets.begin(), p.sets.end());
+    if (agents::is_q_learner(agents::parse_algo(o.algo)))
+      sets.insert(sets.begin() + static_cast<std::ptrdiff_t>(p.sets.size()), p.q_sets.begin(), p.q_sets.end());
   }
   // IQL / SEQL start from upstream seql's defaults (lr, hidden, ...), which
   // the preset's and the user's --set then override.

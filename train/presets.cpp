@@ -11,17 +11,38 @@ namespace seac::train {
 // is the same behaviour. Upstream's LBF configs use the fully observed ids
 // (no "-2s"). Step budgets: `num_env_steps` of seac/configs/foraging*.yaml and
 // rware*.yaml.
+//
+// IQL / SEQL (upstream seac/seql/train.py, lbf_train.py, rware_train.py)
+// count episodes: 120,000 by default, of at most 25 steps on LBF (the same
+// 25-step limit as above) and 500 on RWARE, and anneal epsilon over
+// num_episodes * 20 steps for 25-step episodes (num_episodes * 500 else).
+// As timesteps: 2.4M on LBF (that annealing horizon; LBF episodes often end
+// before 25 steps) and 60M on RWARE. RWARE uses lr 5e-5 (train.py's note
+// "use 5e-5 for RWARE"), LBF the default 1e-4.
+constexpr std::int64_t kLbfQSteps = 2'400'000;
+constexpr std::int64_t kRwareQSteps = 60'000'000;
+constexpr const char* kRwareQLr = "lr=5e-5";
+
 const std::vector<Preset>& presets() {
   static const std::vector<Preset> list = {
-      {"lbf-10x10-3p-3f", "Foraging-10x10-3p-3f-v3", 25, 50'000'000, "seac/configs/foraging1.yaml", {}, {}},
-      {"lbf-15x15-3p-4f", "Foraging-15x15-3p-4f-v3", 25, 50'000'000, "seac/configs/foraging2.yaml", {}, {}},
-      {"lbf-12x12-2p-1f", "Foraging-12x12-2p-1f-v3", 25, 50'000'000, "seac/configs/foraging3.yaml", {}, {}},
-      {"lbf-12x12-2p-1f-coop", "Foraging-12x12-2p-1f-coop-v3", 25, 50'000'000, "seac/configs/foraging4.yaml", {}, {}},
-      {"lbf-8x8-2p-2f-coop", "Foraging-8x8-2p-2f-coop-v3", 25, 50'000'000, "seac/configs/foraging5.yaml", {}, {}},
-      {"rware-tiny-4ag", "rware-tiny-4ag-v2", 0, 40'000'000, "seac/configs/rware1.yaml", {}, {}},
-      {"rware-tiny-2ag", "rware-tiny-2ag-v2", 0, 80'000'000, "seac/configs/rware2.yaml", {}, {}},
-      {"rware-tiny-2ag-hard", "rware-tiny-2ag-hard-v2", 0, 120'000'000, "seac/configs/rware3.yaml", {}, {}},
-      {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml", {}, {}},
+      {"lbf-10x10-3p-3f", "Foraging-10x10-3p-3f-v3", 25, 50'000'000, "seac/configs/foraging1.yaml", {}, {},
+       kLbfQSteps, {}},
+      {"lbf-15x15-3p-4f", "Foraging-15x15-3p-4f-v3", 25, 50'000'000, "seac/configs/foraging2.yaml", {}, {},
+       kLbfQSteps, {}},
+      {"lbf-12x12-2p-1f", "Foraging-12x12-2p-1f-v3", 25, 50'000'000, "seac/configs/foraging3.yaml", {}, {},
+       kLbfQSteps, {}},
+      {"lbf-12x12-2p-1f-coop", "Foraging-12x12-2p-1f-coop-v3", 25, 50'000'000, "seac/configs/foraging4.yaml", {},
+       {}, kLbfQSteps, {}},
+      {"lbf-8x8-2p-2f-coop", "Foraging-8x8-2p-2f-coop-v3", 25, 50'000'000, "seac/configs/foraging5.yaml", {}, {},
+       kLbfQSteps, {}},
+      {"rware-tiny-4ag", "rware-tiny-4ag-v2", 0, 40'000'000, "seac/configs/rware1.yaml", {}, {}, kRwareQSteps,
+       {kRwareQLr}},
+      {"rware-tiny-2ag", "rware-tiny-2ag-v2", 0, 80'000'000, "seac/configs/rware2.yaml", {}, {}, kRwareQSteps,
+       {kRwareQLr}},
+      {"rware-tiny-2ag-hard", "rware-tiny-2ag-hard-v2", 0, 120'000'000, "seac/configs/rware3.yaml", {}, {},
+       kRwareQSteps, {kRwareQLr}},
+      {"rware-small-4ag", "rware-small-4ag-v2", 0, 150'000'000, "seac/configs/rware4.yaml", {}, {}, kRwareQSteps,
+       {kRwareQLr}},
       // The paper's Predator Prey (sparse simple_tag, 3 predators, the
       // trained prey), on the exact MPE port and on the MuJoCo world
       // calibrated against it. No upstream config: the paper's

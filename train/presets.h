@@ -19,6 +19,10 @@ struct Preset {
   std::string note;         // where the numbers come from
   std::vector<std::string> env_args;  // environment overrides (before the user's --env-arg)
   std::vector<std::string> sets;      // hyperparameters (before the user's --set)
+  // IQL / SEQL on the paper's tasks (upstream seac/seql): their budget in
+  // timesteps (0: `steps`) and hyperparameters after `sets`.
+  std::int64_t q_steps = 0;
+  std::vector<std::string> q_sets;
 };
 
 const std::vector<Preset>& presets();

@@ -120,6 +120,7 @@ class DqnLearner final : public Learner {
   const LearnerShape& shape() const override { return shape_; }
   const Hyperparams& hyperparams() const override { return hp_; }
   QBackend& backend() { return *backend_; }
+  double epsilon() const { return eps_; }
 
   void start(const float* obs) override {
     std::memcpy(cur_obs_.data(), obs, sizeof(float) * cur_obs_.size());
@@ -341,15 +342,16 @@ class DqnLearner final : public Learner {
     Reader r(buf, path);
     if (buf.size() < sizeof(kMagic) + 8 || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0)
       r.fail("not a seac learner checkpoint");
+    check_algorithm(buf, path, algo_name(hp_.algo));
+    std::uint64_t stored_sum;
+    std::memcpy(&stored_sum, buf.data() + buf.size() - 8, 8);
+    if (fnv1a_words(buf.data(), buf.size() - 8) != stored_sum) r.fail("checksum mismatch (corrupt file)");
     const auto version = r.pod<std::uint32_t>();
     if (version != kFileVersion)
       r.fail("version " + std::to_string(version) + ", expected " + std::to_string(kFileVersion));
     const std::string algo = r.str();
     if (algo != algo_name(hp_.algo))
       r.fail("algorithm '" + algo + "' does not match the learner's " + algo_name(hp_.algo));
-    std::uint64_t stored_sum;
-    std::memcpy(&stored_sum, buf.data() + buf.size() - 8, 8);
-    if (fnv1a_words(buf.data(), buf.size() - 8) != stored_sum) r.fail("checksum mismatch (corrupt file)");
     const auto format = r.pod<std::uint32_t>();
     if (format != kDqnFormat)
       r.fail(algo + " format " + std::to_string(format) + ", expected " + std::to_string(kDqnFormat));
@@ -524,6 +526,12 @@ QBackend& q_learner_backend(Learner& learner) {
   auto* impl = dynamic_cast<DqnLearner*>(&learner);
   if (!impl) throw std::logic_error("q_learner_backend: not an IQL/SEQL learner");
   return impl->backend();
+}
+
+double q_learner_epsilon(const Learner& learner) {
+  const auto* impl = dynamic_cast<const DqnLearner*>(&learner);
+  if (!impl) throw std::logic_error("q_learner_epsilon: not an IQL/SEQL learner");
+  return impl->epsilon();
 }
 
 std::unique_ptr<Learner> make_dqn_learner(const Hyperparams& hp, const LearnerShape& shape, std::uint64_t seed) {

@@ -414,6 +414,7 @@ class LearnerImpl final : public Learner {
     Reader r(buf, path);
     if (buf.size() < sizeof(kMagic) + 8 || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0)
       r.fail("not a seac learner checkpoint");
+    check_algorithm(buf, path, algo_name(hp_.algo));
     std::uint64_t stored_sum;
     std::memcpy(&stored_sum, buf.data() + buf.size() - 8, 8);
     if (fnv1a(buf.data(), buf.size() - 8) != stored_sum) r.fail("checksum mismatch (corrupt file)");

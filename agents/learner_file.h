@@ -133,4 +133,23 @@ class Reader {
   std::size_t pos_ = 8;  // after the magic
 };
 
+// Refuses, by name, a file written by another algorithm's learner (before
+// the checksum, which the two learner kinds compute differently): when the
+// file's header names a known algorithm other than `mine`. A header that
+// does not parse is left to the checksum.
+inline void check_algorithm(const std::string& buf, const std::string& path, const std::string& mine) {
+  std::string theirs;
+  try {
+    Reader r(buf, path);
+    (void)r.pod<std::uint32_t>();
+    theirs = r.str();
+  } catch (const std::runtime_error&) {
+    return;
+  }
+  bool known = false;
+  for (Algo a : {Algo::kSeac, Algo::kIac, Algo::kSnac, Algo::kIql, Algo::kSeql}) known = known || theirs == algo_name(a);
+  if (known && theirs != mine)
+    Reader(buf, path).fail("algorithm '" + theirs + "' does not match the learner's " + mine);
+}
+
 }  // namespace seac::agents

@@ -13,6 +13,8 @@ namespace seac::agents {
 NetBackend& learner_backend(Learner& learner);
 // The same for an IQL / SEQL learner's Q backend.
 QBackend& q_learner_backend(Learner& learner);
+// An IQL / SEQL learner's current exploration epsilon.
+double q_learner_epsilon(const Learner& learner);
 
 // IQL / SEQL (agents/dqn_learner.cpp); Learner::create calls it after the
 // shape checks both kinds share.

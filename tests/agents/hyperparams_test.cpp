@@ -69,8 +69,8 @@ TEST_CASE("hyperparams: IQL and SEQL start from upstream seql's defaults", "[age
   CHECK(a.lr == 3e-4);
   CHECK(a.hidden == 64);
   CHECK(a.num_processes == 4);
-  CHECK(parse_algo("iql") == Algo::kIql);
-  CHECK(algo_name(Algo::kSeql) == "seql");
+  CHECK(seac::agents::parse_algo("iql") == Algo::kIql);
+  CHECK(seac::agents::algo_name(Algo::kSeql) == "seql");
 }
 
 TEST_CASE("hyperparams: the Q-learners' keys are checked", "[agents][hyperparams]") {

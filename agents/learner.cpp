@@ -597,6 +597,10 @@ class LearnerImpl final : public Learner {
 
 NetBackend& learner_backend(Learner& learner) {
   auto* impl = dynamic_cast<LearnerImpl*>(&learner);
+  if (!impl && is_q_learner(learner.hyperparams().algo))
+    throw std::runtime_error(algo_name(learner.hyperparams().algo) +
+                             " learns Q-networks, not actor-critic networks; exporting them is not supported (only "
+                             "seac, iac and snac policies export)");
   if (!impl) throw std::logic_error("learner_backend: not a seac::agents learner");
   return impl->backend();
 }

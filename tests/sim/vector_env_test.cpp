@@ -117,9 +117,28 @@ TEST_CASE("an environment's own end is done, not truncated, and resets the copy"
   CHECK(v->finished()[0].returns == std::vector<float>{3, 6});
   CHECK(v->finished()[1].returns == std::vector<float>{0, 3});
   CHECK(v->finished()[0].total() == 9);
-  // The observation slot already holds the new episode's first observation.
+  // The observation slot already holds the new episode's first observation;
+  // final_obs the ended episode's last one, for both agents of both copies.
   CHECK(v->obs()[0] == 0.0f);
   CHECK(v->episode_step(0) == 0);
+  for (int k = 0; k < 4; ++k) CHECK(v->final_obs()[2 * k] == 3.0f);
+  CHECK(v->final_obs()[1] != v->obs()[1]);  // the old episode's value, not the new one's
+  CHECK(v->final_obs()[1] == v->final_obs()[3]);
+}
+
+TEST_CASE("final observations are those of the episode that ended, by limit too", "[vector_env]") {
+  auto v = make(2, 4, 3);  // copy ends by the limit at 3 steps
+  v->reset(5);
+  const int actions[4] = {0, 0, 0, 0};
+  const float value0 = v->obs()[1];
+  v->step(actions);
+  v->step(actions);
+  v->step(actions);
+  REQUIRE(v->ended()[0] == 1);
+  REQUIRE(v->truncated()[0] == 1);
+  CHECK(v->final_obs()[0] == 3.0f);
+  CHECK(v->final_obs()[1] == value0);
+  CHECK(v->obs()[0] == 0.0f);
 }
 
 TEST_CASE("the time limit truncates unless the environment ends on that step", "[vector_env]") {

@@ -21,26 +21,12 @@
 #include "train/trainer.h"
 
 namespace fs = std::filesystem;
+using seac::train::test::Result;
+using seac::train::test::run_seac;
 using seac::train::test::slurp;
 using seac::train::test::TempDir;
 
 namespace {
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result run_seac(const TempDir& dir, const std::string& args) {
-  const std::string out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string("'") + SEAC_BINARY + "' " + args + " >'" + out + "' 2>'" + err + "'";
-  const int st = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
 
 const char* kTiny =
     " --env Foraging-8x8-2p-1f-v3 --steps 200 --set log_interval=40 --set eval_interval=100"

@@ -15,26 +15,12 @@
 
 namespace fs = std::filesystem;
 using namespace seac::train;
+using test::Result;
+using test::run_seac;
 using test::slurp;
 using test::TempDir;
 
 namespace {
-
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result run_seac(const TempDir& dir, const std::string& args) {
-  const std::string out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string("'") + SEAC_BINARY + "' " + args + " >'" + out + "' 2>'" + err + "'";
-  const int st = std::system(cmd.c_str());
-  Result r;
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
 
 // Two tasks of 400 timesteps, two seeds; every interval short.
 const char* kTiny = R"(

@@ -1,9 +1,11 @@
 // Helpers shared by the train tests: scratch directories and small runs.
 #pragma once
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -50,6 +52,23 @@ inline std::string metrics_without_wall_clock(const std::string& path) {
   std::string line, out;
   while (std::getline(in, line)) out += line.substr(0, line.rfind(',')) + "\n";
   return out;
+}
+
+// The built `seac` binary (SEAC_BINARY) run with `args` by the shell, its
+// output captured through files in `dir`.
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+inline Result run_seac(const TempDir& dir, const std::string& args) {
+  const std::string out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string("'") + SEAC_BINARY + "' " + args + " >'" + out + "' 2>'" + err + "'";
+  const int st = std::system(cmd.c_str());
+  Result r;
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
 }
 
 // A few hundred timesteps of SEAC on a small foraging task, with every

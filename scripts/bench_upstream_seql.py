@@ -150,6 +150,9 @@ def parse_args():
     p.add_argument("--legacy-envs",
                    help="folder holding the legacy lbforaging/ and robotic_warehouse/ packages")
     p.add_argument("--verbose", action="store_true", help="keep upstream's prints")
+    p.add_argument("--log-losses", type=int, default=0, metavar="K",
+                   help="print each agent's mean q_loss (upstream's update return) every K steps to stderr "
+                        "as JSON lines, to compare learning curves with `seac train`'s value_loss column")
     return p.parse_args()
 
 
@@ -377,6 +380,7 @@ def main():
     # ---- the timed loop: Train.train()'s loop body, for args.steps steps
     memory, alg, logger = tr.memory, tr.alg, tr.logger
     counters = {"episodes": 0, "updates": 0, "eval_steps": 0}
+    loss_sums, loss_count = [0.0] * n_agents, [0]
 
     def train_loop():
         t = 0
@@ -401,6 +405,14 @@ def main():
                     losses = alg.update(memory, False)
                     logger.log_losses(ep, losses)
                     counters["updates"] += 1
+                    if args.log_losses:
+                        loss_sums[:] = [a + float(l) for a, l in zip(loss_sums, losses)]
+                        loss_count[0] += 1
+                if args.log_losses and t % args.log_losses == 0 and loss_count[0]:
+                    print(json.dumps({"steps": t, "q_loss": [a / loss_count[0] for a in loss_sums],
+                                      "epsilon": alg.agents[0].epsilon}), file=sys.stderr, flush=True)
+                    loss_sums[:] = [0.0] * n_agents
+                    loss_count[0] = 0
                 obs = next_obs
                 episode_length += 1
                 done = all(dones)

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -64,13 +65,30 @@ std::vector<CurveGroup> load_curves(const PlotOptions& o) {
     }
     const MetricsTable t = read_metrics_csv((fs::path(dir) / "metrics.csv").string());
     const int xi = t.column("timesteps");
-    const int yi = t.column(o.metric);
     if (xi < 0) throw std::runtime_error(dir + "/metrics.csv: no timesteps column");
-    if (yi < 0) throw std::runtime_error(dir + "/metrics.csv: no column '" + o.metric + "'");
+    // The columns a row's value comes from: one, or every agent's return.
+    const bool best = o.metric == "agent_return/max", worst = o.metric == "agent_return/min";
+    std::vector<int> cols;
+    if (best || worst) {
+      for (int a = 0; t.column("agent" + std::to_string(a) + "/return") >= 0; ++a)
+        cols.push_back(t.column("agent" + std::to_string(a) + "/return"));
+      if (cols.empty()) throw std::runtime_error(dir + "/metrics.csv: no agent<i>/return columns");
+    } else {
+      cols.push_back(t.column(o.metric));
+      if (cols[0] < 0) throw std::runtime_error(dir + "/metrics.csv: no column '" + o.metric + "'");
+    }
     for (const auto& row : t.rows) {
       const auto& x = row[static_cast<std::size_t>(xi)];
-      const auto& y = row[static_cast<std::size_t>(yi)];
-      if (x && y && std::isfinite(*y)) {
+      std::optional<double> y;
+      for (int c : cols) {
+        const auto& v = row[static_cast<std::size_t>(c)];
+        if (!v || !std::isfinite(*v)) {
+          y.reset();
+          break;
+        }
+        y = !y ? *v : best ? std::max(*y, *v) : std::min(*y, *v);
+      }
+      if (x && y) {
         r.s.x.push_back(*x);
         r.s.y.push_back(*y);
       }
@@ -114,8 +132,9 @@ std::vector<CurveGroup> load_curves(const PlotOptions& o) {
   return out;
 }
 
-void plot_runs(const PlotOptions& o) {
-  const auto groups = load_curves(o);
+void plot_runs(const PlotOptions& o) { plot_groups(load_curves(o), o); }
+
+void plot_groups(const std::vector<CurveGroup>& groups, const PlotOptions& o) {
   std::string title = o.title;
   if (title.empty()) {
     const auto cfg = read_json_file((fs::path(o.runs[0]) / "config.json").string());
@@ -133,10 +152,13 @@ void plot_runs(const PlotOptions& o) {
     for (std::size_t i = 0; i < g.x.size(); ++i)
       d << g.x[i] << " " << g.mean[i] << " " << g.mean[i] - g.std[i] << " " << g.mean[i] + g.std[i] << "\n";
     if (!d) throw std::runtime_error("plot: cannot write " + f.string());
-    const std::string c = colours[gi % (sizeof colours / sizeof *colours)];
+    const std::size_t ci = g.colour >= 0 ? static_cast<std::size_t>(g.colour) : gi;
+    const std::string c = colours[ci % (sizeof colours / sizeof *colours)];
     if (!plot_cmd.empty()) plot_cmd += ", \\\n  ";
-    plot_cmd += quote(f.string()) + " using 1:3:4 with filledcurves fs transparent solid 0.25 noborder lc rgb '" +
-                c + "' notitle, \\\n  " + quote(f.string()) + " using 1:2 with lines lw 2 lc rgb '" + c +
+    if (!g.dashed)
+      plot_cmd += quote(f.string()) + " using 1:3:4 with filledcurves fs transparent solid 0.25 noborder lc rgb '" +
+                  c + "' notitle, \\\n  ";
+    plot_cmd += quote(f.string()) + " using 1:2 with lines lw 2 " + (g.dashed ? "dt 2 " : "") + "lc rgb '" + c +
                 "' title " + quote(g.label + " (" + std::to_string(g.runs) + (g.runs == 1 ? " run)" : " runs)"));
   }
   const fs::path script = data_dir / "plot.gp";
@@ -146,7 +168,7 @@ void plot_runs(const PlotOptions& o) {
       << "set output " << quote(out.string()) << "\n"
       << "set title " << quote(title) << " noenhanced\n"
       << "set xlabel 'timesteps'\nset ylabel " << quote(o.metric) << " noenhanced\n"
-      << "set key left top noenhanced\nset grid\nset format x '%.1s%c'\n"
+      << "set key " << o.key << " noenhanced\nset grid\nset format x '%.1s%c'\n"
       << "plot " << plot_cmd << "\n";
     if (!s) throw std::runtime_error("plot: cannot write " + script.string());
   }

@@ -200,8 +200,46 @@ std::string write_report(const std::string& sweep_dir) {
       }
     }
   }
-  md << "Figure 7 (the best against the worst agent's return) is not produced by this report yet; the per-agent "
-        "returns are the `agent<i>/return` columns of each run's metrics.csv.\n\n";
+  md << "## Best against worst agent (Figure 7)\n\nPer metrics row, the highest and the lowest of the agents' mean "
+        "episode returns (`agent<i>/return`), averaged over seeds (+- one standard deviation), for each "
+        "algorithm: how evenly an algorithm's agents learn.\n\n";
+  for (const auto& t : e.tasks) {
+    std::vector<std::string> dirs;
+    for (const auto& a : t.algos) {
+      const auto it = curve_dirs.find({t.name, a});
+      if (it != curve_dirs.end()) dirs.insert(dirs.end(), it->second.begin(), it->second.end());
+    }
+    if (dirs.empty()) continue;
+    PlotOptions pa;
+    pa.runs = dirs;
+    pa.out = (out / ("agents-" + t.name + ".png")).string();
+    pa.title = t.name + ": best and worst agent (Figure 7)" + (scaled ? " (scaled budget)" : "");
+    try {
+      std::vector<CurveGroup> groups;
+      std::ostringstream csv;
+      csv << "algo,agent,runs,timesteps,return_mean,return_std\n";
+      for (const char* which : {"max", "min"}) {
+        pa.metric = std::string("agent_return/") + which;
+        int colour = 0;
+        for (CurveGroup g : load_curves(pa)) {
+          g.colour = colour++;  // one colour per algorithm, the worst agent dashed
+          g.dashed = which[1] == 'i';
+          for (std::size_t k = 0; k < g.x.size(); ++k)
+            csv << g.label << "," << (which[1] == 'a' ? "best" : "worst") << "," << g.runs << ","
+                << fmt(g.x[k], "%.0f") << "," << fmt(g.mean[k], "%.6g") << "," << fmt(g.std[k], "%.6g") << "\n";
+          g.label += which[1] == 'a' ? " best agent" : " worst agent";
+          groups.push_back(std::move(g));
+        }
+      }
+      pa.metric = "agent return";
+      pa.key = "right bottom";
+      write_file_atomic((out / ("agents-" + t.name + ".csv")).string(), csv.str());
+      plot_groups(groups, pa);
+      md << "![" << t.name << " best and worst agent](agents-" << t.name << ".png)\n\n";
+    } catch (const std::exception& ex) {
+      md << "- " << t.name << ": no best/worst agent figure (" << ex.what() << ")\n";
+    }
+  }
   md << "## Cost\n\n" << done << " finished runs; all runs so far: " << total_timesteps << " timesteps in "
      << fmt(total_seconds / 3600.0, "%.2f") << " h of training wall time (sum over runs; runs in parallel overlap), "
      << fmt(total_seconds > 0 ? static_cast<double>(total_timesteps) / total_seconds : 0.0, "%.0f")

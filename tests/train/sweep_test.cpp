@@ -6,6 +6,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <sstream>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -161,6 +163,27 @@ TEST_CASE("seac reproduce runs, resumes, reports failures and writes the report"
   CHECK_THAT(table, Catch::StartsWith("task,algo,seeds_done,seeds,mean,std,paper_mean,paper_std"));
   CHECK_THAT(table, Catch::Contains("coop,iac,2,2,"));
   CHECK_THAT(slurp(out + "/report/final_evals.csv"), Catch::Contains("small,snac,2,200,"));
+  // Figure 7: per algorithm the best and the worst agent's return; the best
+  // is never below the worst at the same timestep.
+  CHECK(fs::file_size(out + "/report/agents-coop.png") > 1000);
+  CHECK_THAT(md, Catch::Contains("agents-coop.png"));
+  {
+    std::istringstream agents(slurp(out + "/report/agents-coop.csv"));
+    std::string line;
+    std::getline(agents, line);
+    CHECK(line == "algo,agent,runs,timesteps,return_mean,return_std");
+    std::map<std::string, double> best, worst;
+    while (std::getline(agents, line)) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+      REQUIRE(f.size() == 6);
+      (f[1] == "best" ? best : worst)[f[0] + "@" + f[3]] = std::stod(f[4]);
+    }
+    REQUIRE(best.size() == worst.size());
+    REQUIRE_FALSE(best.empty());
+    for (const auto& [k, v] : best) CHECK(v >= worst.at(k));
+  }
 
   // An experiment file that only adds a seed and changes paper values continues it ...
   std::string more = kTiny;

@@ -308,12 +308,14 @@ void prepare_sweep_dir(const Experiment& e, const std::string& out_dir, double b
       throw std::runtime_error(out_dir + " was started with --budget-scale " + std::to_string(old.budget_scale) +
                                ", not " + std::to_string(budget_scale));
     // Tasks and seeds may be added, and titles, paper values and sources may
-    // change; a run both files define must be the same run.
+    // change; a run both files define must be the same run once it has
+    // started (its directory exists). One that never started holds no result
+    // and takes the new definition.
     std::map<std::string, json> before;
     for (const auto& r : expand_runs(old.experiment, out_dir, {}, budget_scale)) before[r.key()] = run_signature(r);
     for (const auto& r : expand_runs(e, out_dir, {}, budget_scale)) {
       const auto it = before.find(r.key());
-      if (it != before.end() && it->second != run_signature(r))
+      if (it != before.end() && it->second != run_signature(r) && fs::exists(r.dir, ec))
         throw std::runtime_error(out_dir + " was started with another definition of " + r.key() + " (" +
                                  it->second.dump() + ") than " + e.path + " gives (" + run_signature(r).dump() +
                                  "); use another --out");

@@ -204,6 +204,17 @@ TEST_CASE("seac reproduce runs, resumes, reports failures and writes the report"
   r = run_seac(dir, "reproduce --file '" + grown + "' --out '" + out + "' --budget-scale 0.5");
   CHECK(r.code != 0);
   CHECK_THAT(r.err, Catch::Contains("--budget-scale"));
+
+  // A run that never started has no result yet: its definition may change.
+  const std::string out2 = dir / "sweep2";
+  r = run_seac(dir, "reproduce --file '" + file + "' --out '" + out2 + "' --only 'small/*/1'");
+  REQUIRE(r.code == 0);
+  std::string later = kTiny;
+  later.replace(later.find("steps = 400"), 11, "steps = 300");  // coop: no run of it exists in out2
+  r = run_seac(dir, "reproduce --file '" + write(dir, "later.toml", later) + "' --out '" + out2 + "' --only 'small/*/2'");
+  INFO(r.err);
+  CHECK(r.code == 0);
+  CHECK_THAT(slurp(out2 + "/sweep.json"), Catch::Contains("steps = 300"));
 }
 
 TEST_CASE("a failing run is reported and the others finish", "[train][sweep][cli]") {

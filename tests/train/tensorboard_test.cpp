@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 
 #include <cstring>
+#include <vector>
 #include <fstream>
 #include <stdexcept>
 
@@ -24,6 +25,19 @@ TEST_CASE("crc32c matches the standard check values", "[train][tensorboard]") {
   // TFRecord mask: rotate right 15, add 0xa282ead8.
   const std::uint32_t c = 0xe3069283u;
   CHECK(masked_crc32c("123456789", 9) == ((c >> 15) | (c << 17)) + 0xa282ead8u);
+  CHECK(crc32c_portable("123456789", 9) == 0xe3069283u);
+}
+
+TEST_CASE("crc32c's hardware path equals the table at every length and alignment", "[train][tensorboard]") {
+  std::vector<unsigned char> buf(4096 + 16);
+  std::uint32_t x = 12345;
+  for (auto& b : buf) b = static_cast<unsigned char>((x = x * 1103515245u + 12345u) >> 24);
+  for (std::size_t off : {0, 1, 3, 7})
+    for (std::size_t n : {0, 1, 7, 8, 9, 15, 16, 17, 63, 64, 65, 1000, 4096}) {
+      INFO("offset " << off << " length " << n);
+      CHECK(crc32c(buf.data() + off, n) == crc32c_portable(buf.data() + off, n));
+      CHECK(crc32c(buf.data() + off, n, 0xdeadbeefu) == crc32c_portable(buf.data() + off, n, 0xdeadbeefu));
+    }
 }
 
 namespace {

@@ -121,7 +121,10 @@ nlohmann::json read_json_file(const std::string& path) {
   const std::string text = read_text_file(path);
   try {
     const nlohmann::json j = sim::parse_json_limited(text);
-    if (j.is_discarded()) (void)nlohmann::json::parse(text);  // throws the parser's message
+    if (j.is_discarded()) {
+      const nlohmann::json again = nlohmann::json::parse(text);  // throws the parser's message
+      (void)again;
+    }
     return j;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(path + ": not valid JSON (" + e.what() + ")");

@@ -146,6 +146,13 @@ TEST_CASE("seac train --algo iql|seql: presets give upstream's settings, then ev
                               (dir / "q.png") + "'");
   REQUIRE(r.code == 0);
   CHECK(test::slurp(dir / "q.png").substr(1, 3) == "PNG");
+  // A rendered greedy episode of the learned Q-networks, and the speed benchmark.
+  r = test::run_seac(dir, "render --env Foraging-8x8-2p-1f-v3 --checkpoint '" + run + "' --out '" + (dir / "q.mp4") + "'");
+  REQUIRE(r.code == 0);
+  CHECK(fs::file_size(dir / "q.mp4") > 1000);
+  r = test::run_seac(dir, "bench train --env Foraging-8x8-2p-1f-v3 --algo seql --steps 400 --set warmup=128 --json");
+  REQUIRE(r.code == 0);
+  CHECK(nlohmann::json::parse(r.out)["timesteps_per_second"].get<double>() > 0);
   // Resume to a longer budget continues the run.
   r = test::run_seac(dir, "train --resume '" + run + "' --steps 360 --quiet");
   REQUIRE(r.code == 0);

@@ -42,7 +42,7 @@ int write_all(int fd, const std::string& contents) {
   return ::fsync(fd) == 0 ? 0 : errno;
 }
 
-std::string crc_hex(const std::string& bytes) {
+std::string crc_hex(std::string_view bytes) {
   char buf[16];
   std::snprintf(buf, sizeof buf, "%08x", crc32c(bytes.data(), bytes.size()));
   return buf;

@@ -20,6 +20,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -39,8 +40,8 @@ void sync_dir(const std::string& dir);
 // that is missing, truncated, longer, or whose checksum differs, and when the
 // manifest does not list every name in `required`.
 struct ManifestEntry {
-  std::string name;      // file name inside the directory
-  std::string contents;  // its bytes (as written)
+  std::string name;           // file name inside the directory
+  std::string_view contents;  // its bytes (as written; not copied: a learner file can be a gigabyte)
 };
 std::string manifest_json(const std::vector<ManifestEntry>& files);
 void verify_manifest(const std::string& dir, const std::vector<std::string>& required);

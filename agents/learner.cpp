@@ -379,36 +379,8 @@ class LearnerImpl final : public Learner {
     return std::move(w.bytes());
   }
 
-  void save(const std::string& path) const override {
-    const std::string bytes = to_bytes();
-    const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-    {
-      std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-      if (!f) throw std::runtime_error("learner save: cannot write '" + tmp + "'");
-      f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-      f.flush();
-      if (!f) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error("learner save: write to '" + tmp + "' failed");
-      }
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error("learner save: cannot rename '" + tmp + "' to '" + path + "'");
-    }
-  }
-
-  void load(const std::string& path) override {
-    std::string buf;
-    {
-      std::ifstream f(path, std::ios::binary);
-      if (!f) throw std::runtime_error("checkpoint '" + path + "': cannot open");
-      std::ostringstream ss;
-      ss << f.rdbuf();
-      buf = ss.str();
-    }
-    from_bytes(buf, path);
-  }
+  void save(const std::string& path) const override { write_learner_file(path, to_bytes()); }
+  void load(const std::string& path) override { from_bytes(read_learner_file(path), path); }
 
   void from_bytes(const std::string& buf, const std::string& path) override {
     Reader r(buf, path);

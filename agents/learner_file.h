@@ -6,11 +6,16 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
+
+#include <unistd.h>
 
 #include "agents/hyperparams.h"
 
@@ -132,6 +137,34 @@ class Reader {
   std::string path_;
   std::size_t pos_ = 8;  // after the magic
 };
+
+// `bytes` to `path` through a temporary file and a rename (a learner's save()).
+inline void write_learner_file(const std::string& path, const std::string& bytes) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("learner save: cannot write '" + tmp + "'");
+    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    f.flush();
+    if (!f) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("learner save: write to '" + tmp + "' failed");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("learner save: cannot rename '" + tmp + "' to '" + path + "'");
+  }
+}
+
+// The whole file (a learner's load()); throws naming it when it cannot be opened.
+inline std::string read_learner_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("checkpoint '" + path + "': cannot open");
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
 
 // Refuses, by name, a file written by another algorithm's learner (before
 // the checksum, which the two learner kinds compute differently): when the

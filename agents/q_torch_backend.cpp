@@ -18,6 +18,8 @@
 
 #include <torch/torch.h>
 
+#include "agents/torch_adam.h"
+
 #include "agents/q_net.h"
 
 namespace seac::agents {
@@ -35,14 +37,6 @@ struct QNetworkImpl : torch::nn::Module {
   torch::nn::Linear fc1{nullptr}, fc2{nullptr}, fc3{nullptr};
 };
 TORCH_MODULE(QNetwork);
-
-torch::Tensor blob(const float* p, std::vector<std::int64_t> sizes) {
-  return torch::from_blob(const_cast<float*>(p), sizes, torch::kFloat32);
-}
-
-std::string state_key(const torch::Tensor& p) {
-  return c10::guts::to_string(p.unsafeGetTensorImpl());
-}
 
 // A module's parameters in the canonical order, found by name.
 std::vector<torch::Tensor> ordered_params(const QNetwork& net, const QLayout& layout) {
@@ -159,41 +153,14 @@ class TorchQBackend final : public QBackend {
   void get_optim(float* exp_avg, float* exp_avg_sq, std::int64_t* steps) const override {
     for (int n = 0; n < num_nets(); ++n) {
       const long base = static_cast<long>(n) * layout_.count;
-      long off = 0;
-      steps[n] = 0;
-      auto& state = optims_[n]->state();
-      for (const auto& p : online_params_[n]) {
-        const auto it = state.find(state_key(p));
-        if (it == state.end()) {
-          std::fill(exp_avg + base + off, exp_avg + base + off + p.numel(), 0.f);
-          std::fill(exp_avg_sq + base + off, exp_avg_sq + base + off + p.numel(), 0.f);
-        } else {
-          const auto& s = static_cast<const torch::optim::AdamParamState&>(*it->second);
-          std::memcpy(exp_avg + base + off, s.exp_avg().contiguous().data_ptr<float>(), sizeof(float) * p.numel());
-          std::memcpy(exp_avg_sq + base + off, s.exp_avg_sq().contiguous().data_ptr<float>(),
-                      sizeof(float) * p.numel());
-          steps[n] = s.step();
-        }
-        off += p.numel();
-      }
+      get_adam_state(*optims_[n], online_params_[n], exp_avg + base, exp_avg_sq + base, steps + n);
     }
   }
 
   void set_optim(const float* exp_avg, const float* exp_avg_sq, const std::int64_t* steps) override {
     for (int n = 0; n < num_nets(); ++n) {
       const long base = static_cast<long>(n) * layout_.count;
-      long off = 0;
-      auto& state = optims_[n]->state();
-      state.clear();
-      if (steps[n] == 0) continue;
-      for (const auto& p : online_params_[n]) {
-        auto s = std::make_unique<torch::optim::AdamParamState>();
-        s->step(steps[n]);
-        s->exp_avg(blob(exp_avg + base + off, p.sizes().vec()).clone());
-        s->exp_avg_sq(blob(exp_avg_sq + base + off, p.sizes().vec()).clone());
-        state[state_key(p)] = std::move(s);
-        off += p.numel();
-      }
+      set_adam_state(*optims_[n], online_params_[n], exp_avg + base, exp_avg_sq + base, steps[n]);
     }
   }
 

@@ -147,7 +147,10 @@ Experiment parse_experiment(const std::string& text, const std::string& path) {
     task.name = (*t)["name"].value_or(task.preset);
     if (!safe_name(task.name)) bad(path, where + ".name", "'" + task.name + "' must be letters, digits, '-', '_' or '.'");
     if (!names.insert(task.name).second) bad(path, where + ".name", "'" + task.name + "' appears twice");
-    if (t->contains("steps")) task.steps = positive_int(t->get("steps"), path, where + ".steps");
+    if (t->contains("steps")) {
+      task.steps = positive_int(t->get("steps"), path, where + ".steps");
+      task.steps_given = true;
+    }
     task.algos = string_array(t->get("algos"), path, where + ".algos");
     if (task.algos.empty()) task.algos = {"seac", "iac", "snac"};
     for (const auto& a : task.algos) {
@@ -198,7 +201,11 @@ std::vector<SweepRun> expand_runs(const Experiment& e, const std::string& out_di
         r.algo = a;
         r.seed = s;
         r.preset = t.preset;
-        r.steps = std::max<std::int64_t>(1, std::llround(static_cast<double>(t.steps) * budget_scale));
+        // Without a task budget, IQL/SEQL take their preset's own (train/presets.h).
+        std::int64_t steps = t.steps;
+        if (!t.steps_given && agents::is_q_learner(agents::parse_algo(a)) && find_preset(t.preset).q_steps > 0)
+          steps = find_preset(t.preset).q_steps;
+        r.steps = std::max<std::int64_t>(1, std::llround(static_cast<double>(steps) * budget_scale));
         r.sets = t.sets;
         r.eval_episodes = e.eval_episodes;
         r.eval_greedy = e.eval_greedy;

@@ -28,6 +28,7 @@ struct ExperimentTask {
   std::string name;      // e.g. "lbf-12x12-2p-1f" (a path component)
   std::string preset;    // a `seac train --preset`
   std::int64_t steps = 0;                  // budget (default: the preset's)
+  bool steps_given = false;                // false: IQL/SEQL take the preset's q_steps
   std::vector<std::string> algos;          // seac, iac, snac
   std::vector<std::string> sets;           // extra --set key=value
   std::map<std::string, PaperValue> paper; // algo -> the paper's Table 2 value, if any

@@ -55,6 +55,27 @@ std::string write(const TempDir& dir, const std::string& name, const std::string
 
 }  // namespace
 
+TEST_CASE("IQL/SEQL tasks without a budget take their preset's Q-learner budget", "[train][sweep]") {
+  const Experiment e = parse_experiment(R"(
+seeds = [0]
+[[task]]
+preset = "rware-tiny-2ag"
+algos = ["seac", "seql"]
+[[task]]
+name = "given"
+preset = "rware-tiny-2ag"
+algos = ["iql"]
+steps = 1000
+)", "q.toml");
+  const auto runs = expand_runs(e, "/tmp/x", {}, 1.0);
+  REQUIRE(runs.size() == 3);
+  CHECK(runs[0].algo == "seac");
+  CHECK(runs[0].steps == 80'000'000);
+  CHECK(runs[1].algo == "seql");
+  CHECK(runs[1].steps == 60'000'000);
+  CHECK(runs[2].steps == 1000);
+}
+
 TEST_CASE("experiment files are parsed strictly with one-line errors", "[train][sweep]") {
   const Experiment e = parse_experiment(kTiny, "tiny.toml");
   REQUIRE(e.tasks.size() == 2);
@@ -94,10 +115,12 @@ TEST_CASE("experiment files are parsed strictly with one-line errors", "[train][
 
 TEST_CASE("the paper's experiment file has every reference config", "[train][sweep]") {
   const Experiment e = load_experiment(std::string(SEAC_TEST_DATA) + "/../../experiments/paper.toml");
-  CHECK(e.tasks.size() == 9);
+  CHECK(e.tasks.size() == 9 + 2);  // the nine reference configs, then IQL/SEQL on two of them
   CHECK(e.seeds.size() == 5);
   const auto runs = expand_runs(e, "OUT", {}, 1.0);
-  CHECK(runs.size() == 9 * 3 * 5);
+  CHECK(runs.size() == 9 * 3 * 5 + 2 * 2 * 5);
+  CHECK(expand_runs(e, "OUT", {"lbf-12x12-2p-1f-q/seql/0"}, 1.0)[0].steps == 2'400'000);
+  CHECK(expand_runs(e, "OUT", {"rware-tiny-2ag-q/iql/0"}, 1.0)[0].steps == 60'000'000);
   CHECK(expand_runs(e, "OUT", {"rware-*/seac/*"}, 1.0).size() == 4 * 5);
   CHECK(expand_runs(e, "OUT", {"lbf-12x12-2p-1f/*/0", "rware-small-4ag/iac/4"}, 1.0).size() == 4);
   CHECK(expand_runs(e, "OUT", {"rware-tiny-4ag/snac/1"}, 0.01)[0].steps == 400'000);

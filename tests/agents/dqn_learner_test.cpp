@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "agents/learner.h"
+#include "agents/learner_file.h"
 #include "agents/learner_internal.h"
 #include "agents/q_net.h"
 #include "tests/agents/test_util.h"
@@ -420,4 +421,43 @@ TEST_CASE("dqn: IQL and SEQL learn a contextual bandit", "[agents][dqn]") {
   for (int e = 0; e < 200; ++e)
     for (int a = 0; a < 2; ++a) right += actions[static_cast<std::size_t>(e * 2 + a)] == test.best(e, a);
   CHECK(right > 0.8 * 400);
+}
+
+TEST_CASE("dqn: mutated learner files load or are refused, never crash", "[agents][dqn][fuzz]") {
+  // The fuzz harness's check in miniature (tests/fuzz/learner_load_fuzz.cpp):
+  // random byte changes with the word checksum fixed, so they reach every field.
+  FakeEnv env(2, 2, 6, 4, 3);
+  Hyperparams hp = q_hp(Algo::kSeql);
+  hp.buffer_capacity = 16;
+  auto l = Learner::create(hp, shape_of(env), 1);
+  l->start(env.obs.data());
+  int s = 0;
+  run(*l, env, 11, &s);
+  const std::string good = l->to_bytes();
+  auto target = Learner::create(hp, shape_of(env), 2);
+  std::mt19937 gen(5);
+  int loaded = 0;
+  for (int k = 0; k < 3000; ++k) {
+    std::string bad = good;
+    if (k % 10 == 0) {
+      bad.resize(std::uniform_int_distribution<std::size_t>(16, good.size() - 1)(gen));
+    } else {
+      const int flips = 1 + static_cast<int>(gen() % 4);
+      for (int f = 0; f < flips; ++f) {
+        // mostly in the header and small fields, where the sizes and positions are
+        const std::size_t span = gen() % 2 ? std::min<std::size_t>(600, bad.size() - 8) : bad.size() - 8;
+        bad[8 + gen() % (span - 8)] = static_cast<char>(gen());
+      }
+    }
+    const std::uint64_t h = fnv1a_words(bad.data(), bad.size() - 8);
+    std::memcpy(bad.data() + bad.size() - 8, &h, 8);
+    try {
+      target->from_bytes(bad, "mutated.bin");
+      ++loaded;
+      target->from_bytes(target->to_bytes(), "resaved.bin");
+    } catch (const std::runtime_error& e) {
+      CHECK(std::string(e.what()).find('\n') == std::string::npos);
+    }
+  }
+  CHECK(loaded > 0);  // changes to values (parameters, observations) load
 }

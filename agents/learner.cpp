@@ -383,13 +383,8 @@ class LearnerImpl final : public Learner {
   void load(const std::string& path) override { from_bytes(read_learner_file(path), path); }
 
   void from_bytes(const std::string& buf, const std::string& path) override {
+    check_learner_file(buf, path, algo_name(hp_.algo), fnv1a);
     Reader r(buf, path);
-    if (buf.size() < sizeof(kMagic) + 8 || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0)
-      r.fail("not a seac learner checkpoint");
-    check_algorithm(buf, path, algo_name(hp_.algo));
-    std::uint64_t stored_sum;
-    std::memcpy(&stored_sum, buf.data() + buf.size() - 8, 8);
-    if (fnv1a(buf.data(), buf.size() - 8) != stored_sum) r.fail("checksum mismatch (corrupt file)");
     const auto version = r.pod<std::uint32_t>();
     if (version != 1 && version != kVersion)
       r.fail("version " + std::to_string(version) + ", expected 1 to " + std::to_string(kVersion));

@@ -185,4 +185,17 @@ inline void check_algorithm(const std::string& buf, const std::string& path, con
     Reader(buf, path).fail("algorithm '" + theirs + "' does not match the learner's " + mine);
 }
 
+// The checks every learner file passes before its fields are read: the
+// magic, the algorithm (by name, see check_algorithm) and the checksum of
+// everything before the last 8 bytes, computed by `sum`.
+inline void check_learner_file(const std::string& buf, const std::string& path, const std::string& mine,
+                               std::uint64_t (*sum)(const char*, std::size_t)) {
+  if (buf.size() < sizeof(kMagic) + 8 || std::memcmp(buf.data(), kMagic, sizeof(kMagic)) != 0)
+    Reader(buf, path).fail("not a seac learner checkpoint");
+  check_algorithm(buf, path, mine);
+  std::uint64_t stored_sum;
+  std::memcpy(&stored_sum, buf.data() + buf.size() - 8, 8);
+  if (sum(buf.data(), buf.size() - 8) != stored_sum) Reader(buf, path).fail("checksum mismatch (corrupt file)");
+}
+
 }  // namespace seac::agents

@@ -46,7 +46,7 @@ void print_summary(const train::TrainSummary& s, const std::string& dir) {
 void add_train_command(CLI::App& app) {
   auto o = std::make_shared<TrainCli>();
   CLI::App* sub = app.add_subcommand(
-      "train", "Train SEAC/IAC/SNAC on a task, writing a run directory (config.json, metrics.csv, "
+      "train", "Train SEAC/IAC/SNAC/IQL/SEQL on a task, writing a run directory (config.json, metrics.csv, "
                "TensorBoard events, checkpoints); --resume continues one");
   auto run_opts = add_run_options(*sub, o->run);
   auto* out = sub->add_option("--out", o->out,

@@ -4,6 +4,7 @@ file(GLOB SEAC_SIM_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/grid/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/physics/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/mpe/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/smaclite/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/adapter/*.cpp)
 add_library(seac_sim STATIC ${SEAC_SIM_SOURCES})
 add_library(seac::sim ALIAS seac_sim)
@@ -16,4 +17,9 @@ target_compile_definitions(seac_sim PRIVATE SEAC_MODELS_DIR="${SEAC_MODELS_DIR}"
 # no fused multiply-adds, whatever -march a build uses.
 file(GLOB SEAC_SIM_MPE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpe/*.cpp)
 set_source_files_properties(${SEAC_SIM_MPE_SOURCES} PROPERTIES
+  COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
+# The SMAClite port computes in upstream's order of numpy operations, in
+# numpy's float32 / float64 types: no fused multiply-adds either.
+file(GLOB SEAC_SIM_SMACLITE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/smaclite/*.cpp)
+set_source_files_properties(${SEAC_SIM_SMACLITE_SOURCES} PROPERTIES
   COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")

@@ -47,6 +47,14 @@ void Env::step(Actions actions) {
       throw Error(family() + ": this world takes integer actions (" + std::to_string(action_space_.dims()) +
                   " per agent), got floats" +
                   (family().rfind("mj-", 0) == 0 ? "; make it with control=continuous for float controls" : ""));
+    if (!mask_.empty()) {
+      const int n = action_space_.n();
+      const int* a = actions.ints();
+      for (int i = 0; i < num_agents_; ++i)
+        if (a[i] >= 0 && a[i] < n && !mask_[static_cast<std::size_t>(i) * n + a[i]])
+          throw Error(family() + ": action " + std::to_string(a[i]) + " of agent " + std::to_string(i) +
+                      " is unavailable in this state");
+    }
     step_discrete(actions.ints());
   } else {
     if (!actions.is_float())
@@ -81,8 +89,15 @@ void Env::init_buffers(int num_agents, BoxSpace obs_space, ActionSpace action_sp
   action_space_ = std::move(action_space);
   obs_.assign(static_cast<std::size_t>(num_agents_) * obs_size_, 0.0f);
   rewards_.assign(static_cast<std::size_t>(num_agents_), 0.0f);
+  mask_.clear();
   done_ = false;
   truncated_ = false;
+}
+
+void Env::enable_action_mask() {
+  if (!action_space_.discrete() || action_space_.dims() != 1)
+    throw Error(family() + ": action masks need a Discrete action space");
+  mask_.assign(static_cast<std::size_t>(num_agents_) * action_space_.n(), 1);
 }
 
 double Rng::normal() {

@@ -165,6 +165,16 @@ class Env {
   // bootstrapped (never set by the grid worlds themselves; see VectorEnv).
   bool truncated() const { return truncated_; }
 
+  // Available actions in the current state, `[agent][action_space().n()]`
+  // bytes (1 = available), for a world whose rules forbid some actions
+  // (SMAClite: attacking a unit out of range, moving into a cliff); nullptr
+  // for the worlds where every action is always available. Valid until the
+  // next reset/step/set_state. `step` refuses an unavailable action.
+  const std::uint8_t* action_mask() const { return mask_.empty() ? nullptr : mask_.data(); }
+  const std::uint8_t* action_mask(int i) const {
+    return mask_.empty() ? nullptr : mask_.data() + static_cast<std::size_t>(i) * action_space_.n();
+  }
+
   // The complete state as JSON in the format of `shared/spec/env-state.md`
   // (params included), and its inverse. `set_state` validates everything and
   // throws `Error` naming the field; on error the environment is unchanged.
@@ -199,6 +209,10 @@ class Env {
   void clip_to_box(const float* actions, float* out) const;
   float* obs_mut(int i) { return obs_.data() + static_cast<std::size_t>(i) * obs_size_; }
   float* rewards_mut() { return rewards_.data(); }
+  // For a world with masks: allocates the mask (a Discrete space with one
+  // component only), every action available until the world writes it.
+  void enable_action_mask();
+  std::uint8_t* action_mask_mut(int i) { return mask_.data() + static_cast<std::size_t>(i) * action_space_.n(); }
   void set_done(bool d) { done_ = d; }
   void set_truncated(bool t) { truncated_ = t; }
 
@@ -211,6 +225,7 @@ class Env {
   ActionSpace action_space_;
   std::vector<float> obs_;
   std::vector<float> rewards_;
+  std::vector<std::uint8_t> mask_;
   bool done_ = false;
   bool truncated_ = false;
 };

@@ -22,7 +22,7 @@ function(seac_add_test_suite name)
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 600)
 endfunction()
 
-seac_add_test_suite(sim_tests DIRS sim sim/grid sim/physics sim/adapter sim/mpe LIBS seac::sim mujoco::mujoco)
+seac_add_test_suite(sim_tests DIRS sim sim/grid sim/physics sim/adapter sim/mpe sim/smaclite LIBS seac::sim mujoco::mujoco)
 seac_add_test_suite(agents_tests DIRS agents LIBS seac::agents)
 seac_add_test_suite(render_tests DIRS render LIBS seac::render seac::sim mujoco::mujoco)
 seac_add_test_suite(train_tests DIRS train LIBS seac::train)

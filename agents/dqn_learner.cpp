@@ -33,6 +33,22 @@
 // Evaluation acts greedily, or (not greedy: the trainer's stochastic
 // evaluation) with upstream's evaluation epsilon of 0.01.
 //
+// Action masks (LearnerShape::action_masks): every choice is among the
+// available actions of its state only. Exploration's random action is
+// uniform over the available ones (the k-th available action for k uniform
+// in [0, count): the same two draws as without masks), the greedy action is
+// the first best available one, and each replay transition stores its next
+// state's mask (the ended episode's last one where it ended: final_mask), so
+// that every target kind of agents/q_net.h takes its max / argmax over the
+// next state's available actions (QBatch::next_masks). Upstream's seql has
+// no masks in its training loop or its replay buffer: its Agent.step takes
+// an unused `available_actions` argument that would set unavailable
+// Q-values to -1e9 for the greedy choice only (its random exploration and
+// its targets stay over all actions, and that code path asserts an
+// attribute the class never sets). We follow what masked worlds need
+// (pymarl / epymarl's choice for SMAC): an unavailable action is never
+// taken, explored or bootstrapped from.
+//
 // Not reproduced: upstream also anneals epsilon during its evaluation
 // episodes (5 of every 50 episodes), and stores actions one-hot, so that a
 // tie of Q-values makes a multi-hot action. Here evaluation leaves epsilon
@@ -48,6 +64,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/action_mask.h"
 #include "agents/learner.h"
 #include "agents/learner_file.h"
 #include "agents/learner_internal.h"
@@ -59,6 +76,11 @@ namespace {
 
 constexpr std::uint32_t kFileVersion = 2;  // the learner files' shared version (agents/learner.cpp)
 constexpr std::uint32_t kDqnFormat = 1;    // this learner's layout after the shared prefix
+// Format 2 (written only by a learner with action masks, so that every other
+// file stays format 1 byte for byte) adds the current masks after the
+// current actions and, after the replay observations, every transition's
+// next-state mask.
+constexpr std::uint32_t kDqnFormatMasked = 2;
 constexpr double kEvalEpsilon = 0.01;      // upstream train.py eval: onehot_from_logits(q, 0.01)
 
 class DqnLearner final : public Learner {
@@ -72,6 +94,7 @@ class DqnLearner final : public Learner {
     T_ = hp.num_steps;
     cap_ = hp.buffer_capacity;
     seql_ = hp.algo == Algo::kSeql;
+    masked_ = shape.action_masks;
     targets_ = parse_targets(hp.targets);
     AdamConfig adam;
     adam.lr = hp.lr;
@@ -100,9 +123,11 @@ class DqnLearner final : public Learner {
     act_buf_.reset(new std::int32_t[per]);
     rew_buf_.reset(new float[per]);
     done_buf_.reset(new float[per]);
+    if (masked_) next_mask_buf_.reset(new std::uint8_t[per * A_]);
 
     cur_obs_.assign(static_cast<std::size_t>(E_) * N_ * D_, 0.f);
     last_actions_.assign(static_cast<std::size_t>(E_) * N_, 0);
+    if (masked_) cur_mask_.assign(static_cast<std::size_t>(E_) * N_ * A_, 1);
     gather_.assign(static_cast<std::size_t>(E_) * D_, 0.f);
     q_.assign(static_cast<std::size_t>(E_) * A_, 0.f);
     const auto bs = static_cast<std::size_t>(hp.batch_size);
@@ -111,6 +136,7 @@ class DqnLearner final : public Learner {
     b_act_.assign(bs, 0);
     b_rew_.assign(bs, 0.f);
     b_done_.assign(bs, 0.f);
+    if (masked_) b_next_mask_.assign(bs * A_, 1);
   }
 
   const LearnerShape& shape() const override { return shape_; }
@@ -118,7 +144,16 @@ class DqnLearner final : public Learner {
   QBackend& backend() { return *backend_; }
   double epsilon() const { return eps_; }
 
-  void start(const float* obs) override {
+  using Learner::act_eval;
+  using Learner::observe;
+  using Learner::start;
+
+  void start(const float* obs, const std::uint8_t* mask) override {
+    check_mask_given("start", mask, "mask");
+    if (mask) {
+      check_mask_rows(mask, static_cast<long>(E_) * N_, A_, N_, "learner start()");
+      std::memcpy(cur_mask_.data(), mask, cur_mask_.size());
+    }
     std::memcpy(cur_obs_.data(), obs, sizeof(float) * cur_obs_.size());
     step_ = 0;
     acted_ = false;
@@ -136,11 +171,15 @@ class DqnLearner final : public Learner {
         backend_->q_values(a, gather_.data(), E_, q_.data());
       }
       for (int e = 0; e < E_; ++e) {
-        const int random = uniform_int(rng_, A_);
+        const std::uint8_t* m = masked_ ? cur_mask_.data() + (static_cast<long>(e) * N_ + a) * A_ : nullptr;
+        const int random = m ? kth_available(m, A_, uniform_int(rng_, count_available(m, A_))) : uniform_int(rng_, A_);
         int action = random;
         if (!warm) {
           const double u = rng_.uniform();
-          if (u > eps_) action = argmax(q_.data() + static_cast<long>(e) * A_);
+          if (u > eps_) {
+            const float* q = q_.data() + static_cast<long>(e) * A_;
+            action = m ? masked_argmax(q, m, A_) : argmax(q);
+          }
         }
         last_actions_[static_cast<long>(e) * N_ + a] = action;
         actions[static_cast<long>(e) * N_ + a] = action;
@@ -153,20 +192,36 @@ class DqnLearner final : public Learner {
   void act(float*) override { throw_discrete("act"); }
 
   void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
-               const std::uint8_t* truncated, const float* final_obs) override {
+               const std::uint8_t* truncated, const float* final_obs, const std::uint8_t* next_mask,
+               const std::uint8_t* final_mask) override {
     if (!acted_) throw std::runtime_error("learner observe(): act() was not called for this step");
+    check_mask_given("observe", next_mask, "next_mask");
     const auto scale = static_cast<float>(hp_.reward_scale);
     for (int e = 0; e < E_; ++e)
       if (ended[e] && !final_obs)
         throw std::runtime_error("learner observe(): " + algo_name(hp_.algo) +
                                  " needs the final observations of ended episodes (final_obs)");
+    if (masked_) {
+      check_mask_rows(next_mask, static_cast<long>(E_) * N_, A_, N_, "learner observe()");
+      for (int e = 0; e < E_; ++e)
+        if (ended[e]) {
+          if (!final_mask)
+            throw std::runtime_error("learner observe(): " + algo_name(hp_.algo) +
+                                     " with action masks needs the final masks of ended episodes (final_mask)");
+          check_mask_rows(final_mask + static_cast<long>(e) * N_ * A_, N_, A_, N_, "learner observe() final_mask");
+        }
+    }
     for (int e = 0; e < E_; ++e) {
       const float* next = ended[e] ? final_obs : next_obs;
+      const std::uint8_t* nmask = ended[e] ? final_mask : next_mask;
       const float done = ended[e] && !truncated[e] ? 1.f : 0.f;
       for (int a = 0; a < N_; ++a) {
         const std::size_t slot = static_cast<std::size_t>(a) * cap_ + pos_;
         std::memcpy(obs_buf_.get() + slot * D_, obs_of(cur_obs_.data(), e, a), sizeof(float) * D_);
         std::memcpy(next_buf_.get() + slot * D_, obs_of(next, e, a), sizeof(float) * D_);
+        if (masked_)
+          std::memcpy(next_mask_buf_.get() + slot * A_, nmask + (static_cast<long>(e) * N_ + a) * A_,
+                      static_cast<std::size_t>(A_));
         act_buf_[slot] = last_actions_[static_cast<long>(e) * N_ + a];
         rew_buf_[slot] = rewards[static_cast<long>(e) * N_ + a] * scale;
         done_buf_[slot] = done;
@@ -176,6 +231,7 @@ class DqnLearner final : public Learner {
       ++added_;
     }
     std::memcpy(cur_obs_.data(), next_obs, sizeof(float) * cur_obs_.size());
+    if (masked_) std::memcpy(cur_mask_.data(), next_mask, cur_mask_.size());
     ++step_;
     acted_ = false;
   }
@@ -200,6 +256,7 @@ class DqnLearner final : public Learner {
     b.rewards = b_rew_.data();
     b.next_obs = b_next_.data();
     b.dones = b_done_.data();
+    b.next_masks = masked_ ? b_next_mask_.data() : nullptr;
     b.lambda = static_cast<float>(hp_.seac_coef);
     b.gamma = static_cast<float>(hp_.gamma);
     b.done_mask = hp_.done_mask;
@@ -240,14 +297,18 @@ class DqnLearner final : public Learner {
     }
   }
 
-  void act_eval(const float* obs, int n, int* actions, bool greedy) override {
+  void act_eval(const float* obs, int n, int* actions, bool greedy, const std::uint8_t* mask) override {
     if (n < 0) throw std::runtime_error("learner act_eval(): n must be >= 0, got " + std::to_string(n));
+    if (mask) check_mask_rows(mask, static_cast<long>(n) * N_, A_, N_, "learner act_eval()");
     for (int a = 0; a < N_; ++a) {
       eval_q(a, obs, n);
       for (int r = 0; r < n; ++r) {
-        int action = argmax(eval_q_.data() + static_cast<long>(r) * A_);
+        const std::uint8_t* m = mask ? mask + (static_cast<long>(r) * N_ + a) * A_ : nullptr;
+        const float* q = eval_q_.data() + static_cast<long>(r) * A_;
+        int action = m ? masked_argmax(q, m, A_) : argmax(q);
         if (!greedy) {
-          const int random = uniform_int(eval_rng_, A_);
+          const int random =
+              m ? kth_available(m, A_, uniform_int(eval_rng_, count_available(m, A_))) : uniform_int(eval_rng_, A_);
           if (eval_rng_.uniform() <= kEvalEpsilon) action = random;
         }
         actions[static_cast<long>(r) * N_ + a] = action;
@@ -270,7 +331,7 @@ class DqnLearner final : public Learner {
     w.bytes().append(kMagic, sizeof(kMagic));
     w.pod(kFileVersion);
     w.str(algo_name(hp_.algo));
-    w.pod(kDqnFormat);
+    w.pod(masked_ ? kDqnFormatMasked : kDqnFormat);
     for (int x : sizes()) w.pod<std::int32_t>(x);
     w.str(hp_.to_json().dump());
     w.vec(online);
@@ -287,6 +348,7 @@ class DqnLearner final : public Learner {
     w.pod<std::int32_t>(step_);
     w.vec(cur_obs_);
     w.vec(last_actions_);
+    if (masked_) w.vec(cur_mask_);
     w.pod<std::int64_t>(added_);
     w.pod<std::int32_t>(size_);
     w.pod<std::int32_t>(pos_);
@@ -303,6 +365,9 @@ class DqnLearner final : public Learner {
       w.span(obs_buf_.get() + base, n * D_);
       w.span(next_buf_.get() + base, n * D_);
     }
+    if (masked_)
+      for (int a = 0; a < N_; ++a)
+        w.span(next_mask_buf_.get() + static_cast<std::size_t>(a) * cap_ * A_, n * A_);
     w.pod(fnv1a_words(w.bytes().data(), w.bytes().size()));
     return std::move(w.bytes());
   }
@@ -320,8 +385,12 @@ class DqnLearner final : public Learner {
     if (algo != algo_name(hp_.algo))
       r.fail("algorithm '" + algo + "' does not match the learner's " + algo_name(hp_.algo));
     const auto format = r.pod<std::uint32_t>();
-    if (format != kDqnFormat)
-      r.fail(algo + " format " + std::to_string(format) + ", expected " + std::to_string(kDqnFormat));
+    if (format != kDqnFormat && format != kDqnFormatMasked)
+      r.fail(algo + " format " + std::to_string(format) + ", expected " + std::to_string(kDqnFormat) + " or " +
+             std::to_string(kDqnFormatMasked));
+    if ((format == kDqnFormatMasked) != masked_)
+      r.fail(masked_ ? "a learner without action masks does not fit this learner with (the environment has them)"
+                     : "a learner with action masks does not fit this learner without (the environment has none)");
     const char* names[] = {"agent count", "observation size", "action count",   "env count",
                            "num_steps",   "hidden size",      "parameters per network", "buffer_capacity"};
     const auto mine = sizes();
@@ -348,6 +417,12 @@ class DqnLearner final : public Learner {
     const int step = r.pod<std::int32_t>();
     auto cur_obs = r.vec<float>(cur_obs_.size(), "observations");
     auto last_actions = r.vec<int>(last_actions_.size(), "actions");
+    std::vector<std::uint8_t> cur_mask;
+    if (masked_) {
+      cur_mask = r.vec<std::uint8_t>(cur_mask_.size(), "action masks");
+      for (std::uint8_t x : cur_mask)
+        if (x > 1) r.fail("stored action mask byte " + std::to_string(x) + " is not 0 or 1");
+    }
     const auto added = r.pod<std::int64_t>();
     const int size = r.pod<std::int32_t>();
     const int pos = r.pod<std::int32_t>();
@@ -370,10 +445,11 @@ class DqnLearner final : public Learner {
       for (std::int32_t x : acts[static_cast<std::size_t>(a)])
         if (x < 0 || x >= A_) r.fail("replay action " + std::to_string(x) + " out of range");
     }
-    const std::size_t obs_bytes = static_cast<std::size_t>(N_) * 2 * (8 + n * D_ * sizeof(float));
+    const std::size_t obs_bytes = static_cast<std::size_t>(N_) * 2 * (8 + n * D_ * sizeof(float)) +
+                                  (masked_ ? static_cast<std::size_t>(N_) * (8 + n * A_) : 0);
     if (r.remaining() != obs_bytes + 8)
-      r.fail("replay observations have " + std::to_string(r.remaining() - 8) + " bytes, expected " +
-             std::to_string(obs_bytes));
+      r.fail("replay observations" + std::string(masked_ ? " and masks" : "") + " have " +
+             std::to_string(r.remaining() - 8) + " bytes, expected " + std::to_string(obs_bytes));
 
     // Everything read and checked: apply.
     backend_->set_params(online.data(), target.data());
@@ -387,6 +463,7 @@ class DqnLearner final : public Learner {
     step_ = step;
     cur_obs_ = std::move(cur_obs);
     last_actions_ = std::move(last_actions);
+    if (masked_) cur_mask_ = std::move(cur_mask);
     added_ = added;
     size_ = size;
     pos_ = pos;
@@ -402,6 +479,18 @@ class DqnLearner final : public Learner {
       r.span(obs_buf_.get() + base, n * D_, "replay observations");
       r.span(next_buf_.get() + base, n * D_, "replay next observations");
     }
+    if (masked_)
+      for (int a = 0; a < N_; ++a) {
+        std::uint8_t* dst = next_mask_buf_.get() + static_cast<std::size_t>(a) * cap_ * A_;
+        r.span(dst, n * A_, "replay next-state masks");
+        // A bad byte is refused; an all-zero row is a next state without an
+        // available action, refused too (its max would be undefined).
+        try {
+          check_mask_rows(dst, static_cast<long>(n), A_, 1, "replay next-state mask");
+        } catch (const std::runtime_error& e) {
+          r.fail(e.what());
+        }
+      }
   }
 
  private:
@@ -413,7 +502,8 @@ class DqnLearner final : public Learner {
 
   std::size_t file_size_estimate() const {
     const std::size_t n = static_cast<std::size_t>(size_) * N_;
-    return 4096 + static_cast<std::size_t>(N_) * backend_->layout().count * 16 + n * (12 + 2 * D_ * sizeof(float));
+    return 4096 + static_cast<std::size_t>(N_) * backend_->layout().count * 16 +
+           n * (12 + 2 * D_ * sizeof(float) + (masked_ ? A_ : 0));
   }
 
   static int uniform_int(LearnerRng& rng, int n) {
@@ -448,6 +538,9 @@ class DqnLearner final : public Learner {
       b_act_[static_cast<std::size_t>(r)] = act_buf_[slot];
       b_rew_[static_cast<std::size_t>(r)] = rew_buf_[slot];
       b_done_[static_cast<std::size_t>(r)] = done_buf_[slot];
+      if (masked_)
+        std::memcpy(b_next_mask_.data() + static_cast<long>(r) * A_, next_mask_buf_.get() + slot * A_,
+                    static_cast<std::size_t>(A_));
     }
   }
 
@@ -457,6 +550,16 @@ class DqnLearner final : public Learner {
     eval_q_.resize(static_cast<std::size_t>(n) * A_);
     for (int r = 0; r < n; ++r) std::memcpy(eval_obs_.data() + static_cast<long>(r) * D_, obs_of(obs, r, a), sizeof(float) * D_);
     if (n > 0) backend_->q_values(a, eval_obs_.data(), n, eval_q_.data());
+  }
+
+  // A learner with action masks needs them, one without refuses them.
+  void check_mask_given(const char* what, const std::uint8_t* mask, const char* arg) const {
+    if (masked_ && !mask)
+      throw std::runtime_error(std::string("learner ") + what + "(): this learner has action masks; " + arg +
+                               " must be given");
+    if (!masked_ && mask)
+      throw std::runtime_error(std::string("learner ") + what + "(): this learner was made without action masks "
+                               "(LearnerShape::action_masks), got " + arg);
   }
 
   [[noreturn]] void throw_discrete(const char* what) const {
@@ -469,6 +572,7 @@ class DqnLearner final : public Learner {
   LearnerRng rng_, eval_rng_;
   int N_ = 0, E_ = 0, D_ = 0, A_ = 0, T_ = 0, cap_ = 0;
   bool seql_ = false;
+  bool masked_ = false;  // action masks
   Targets targets_ = Targets::kSimple;
   std::unique_ptr<QBackend> backend_;
   double eps_ = 1.0, decay_factor_ = 1.0, decay_current_ = 1.0;
@@ -477,13 +581,16 @@ class DqnLearner final : public Learner {
   // Replay: [agent][capacity] rows, one shared ring position.
   std::unique_ptr<float[]> obs_buf_, next_buf_, rew_buf_, done_buf_;
   std::unique_ptr<std::int32_t[]> act_buf_;
+  std::unique_ptr<std::uint8_t[]> next_mask_buf_;  // [agent][capacity][A] with action masks
   int size_ = 0, pos_ = 0;
   std::int64_t added_ = 0;
   std::vector<float> cur_obs_;     // [env][agent][feature], the observations to act on
   std::vector<int> last_actions_;  // [env][agent], the actions of this step
+  std::vector<std::uint8_t> cur_mask_;  // [env][agent][A], cur_obs_'s masks (action masks only)
   std::vector<float> gather_, q_;  // one agent's [env] observations and Q-values
   std::vector<float> b_obs_, b_next_, b_rew_, b_done_;
   std::vector<int> b_act_;
+  std::vector<std::uint8_t> b_next_mask_;  // [batch][A] (action masks only)
   std::vector<float> eval_obs_, eval_q_;
 };
 

@@ -11,7 +11,10 @@
 // replaced by min(w, is_clip) in every term below (stats see it unclipped).
 // Gradients of the loss with respect to the outputs (per row):
 //
-// Categorical head (logits z, p = softmax(z), H = -sum p log p):
+// Categorical head (logits z, p = softmax(z), H = -sum p log p; with
+// action masks (UpdateBatch::masks) the softmax and the sum run over the
+// sample's available actions only, an unavailable action has p = 0 and its
+// logit gets no gradient):
 //   own block (policy loss -adv*logp/B, value loss adv^2/B, entropy H/B):
 //     dlogits_j = adv/B * (p_j - [j == a]) + ec/B * p_j * (log p_j + H)
 //     dvalue    = -2 * vc * adv / B
@@ -34,6 +37,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -43,6 +47,32 @@
 
 namespace seac::agents {
 namespace {
+
+// The softmax of logits `z` over the available actions of mask `m`: log p
+// into logp (-inf where unavailable), p into p (0 there); returns the
+// entropy -sum p log p over the available actions. The same float
+// arithmetic as the unmasked rows, restricted to the available entries.
+float masked_log_softmax(const float* z, const std::uint8_t* m, int A, float* logp, float* p) {
+  float mx = -std::numeric_limits<float>::infinity();
+  for (int j = 0; j < A; ++j)
+    if (m[j]) mx = std::max(mx, z[j]);
+  float sum = 0.f;
+  for (int j = 0; j < A; ++j)
+    if (m[j]) sum += std::exp(z[j] - mx);
+  const float lse = mx + std::log(sum);
+  float h = 0.f;
+  for (int j = 0; j < A; ++j) {
+    if (!m[j]) {
+      logp[j] = -std::numeric_limits<float>::infinity();
+      p[j] = 0.f;
+      continue;
+    }
+    logp[j] = z[j] - lse;
+    p[j] = std::exp(logp[j]);
+    h -= p[j] * logp[j];
+  }
+  return h;
+}
 
 class FastBackend final : public NetBackend {
  public:
@@ -220,20 +250,26 @@ class FastBackend final : public NetBackend {
             for (int j = 0; j < A; ++j) dls_[j] -= ec;
         } else {
           const int* act = b.actions + static_cast<long>(k) * B;
+          const std::uint8_t* masks = b.masks ? b.masks + static_cast<long>(k) * B * A : nullptr;
           for (int s = 0; s < B; ++s) {
             const long r = static_cast<long>(bi) * B + s;
             const float* z = z_.data() + r * A;
             float* dz = dz_.data() + r * A;
-            float mx = z[0];
-            for (int j = 1; j < A; ++j) mx = std::max(mx, z[j]);
-            float sum = 0.f;
-            for (int j = 0; j < A; ++j) sum += std::exp(z[j] - mx);
-            const float lse = mx + std::log(sum);
+            const std::uint8_t* m = masks ? masks + static_cast<long>(s) * A : nullptr;
             float h = 0.f;
-            for (int j = 0; j < A; ++j) {
-              logp_row[j] = z[j] - lse;
-              p_row[j] = std::exp(logp_row[j]);
-              h -= p_row[j] * logp_row[j];
+            if (!m) {
+              float mx = z[0];
+              for (int j = 1; j < A; ++j) mx = std::max(mx, z[j]);
+              float sum = 0.f;
+              for (int j = 0; j < A; ++j) sum += std::exp(z[j] - mx);
+              const float lse = mx + std::log(sum);
+              for (int j = 0; j < A; ++j) {
+                logp_row[j] = z[j] - lse;
+                p_row[j] = std::exp(logp_row[j]);
+                h -= p_row[j] * logp_row[j];
+              }
+            } else {
+              h = masked_log_softmax(z, m, A, logp_row, p_row);
             }
             const int a = act[s];
             const float lp = logp_row[a];
@@ -249,6 +285,9 @@ class FastBackend final : public NetBackend {
                 const float p = p_row[j];
                 dz[j] = coef * (p - (j == a ? 1.f : 0.f)) + ec * inv_b * p * (logp_row[j] + h);
               }
+              if (m)  // an unavailable logit is out of the softmax: no gradient (p = 0, log p = -inf)
+                for (int j = 0; j < A; ++j)
+                  if (!m[j]) dz[j] = 0.f;
             } else {
               const float w = weight(p_row[a] / (std::exp(old_lp[s]) + 1e-7f));
               pol += -w * lp * adv;

@@ -57,6 +57,18 @@
 // samples of the unclipped weights; seac_policy_loss / seac_value_loss are
 // the terms with the clipped weights, as optimised.
 //
+// Action masks (LearnerShape::action_masks; Categorical only): every
+// distribution above is the masked Categorical, softmax over the available
+// actions of its sample's state only (unavailable logits at -inf, p = 0).
+// Acting samples from it, log pi and H are its own, and the update
+// evaluates every sample under the mask stored with it: the rows of agent
+// k's samples use agent k's masks, for network i as well, so SEAC's
+//   w_k = detach(pi_i(a_k|o_k, m_k) / (pi_k(a_k|o_k, m_k) + 1e-7))
+// is network i's masked policy on agent k's observation and agent k's mask
+// m_k (the state agent k acted in; agent i's own mask of that step is
+// another agent's available actions). The rollout storage keeps the masks
+// beside the observations; greedy acting takes the best available action.
+//
 // Stats are the unscaled terms above (UpdateStats per agent; SNAC's grad_norm
 // is the shared network's for every agent).
 #include "agents/learner.h"
@@ -77,6 +89,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "agents/action_mask.h"
 #include "agents/learner_file.h"
 #include "agents/learner_internal.h"
 #include "agents/net.h"
@@ -88,8 +101,12 @@ namespace {
 
 // Version 2 added the policy kind (0 Categorical, 1 diagonal Gaussian) and
 // its head size after the algorithm, and the float actions of a continuous
-// rollout after the integer ones. Version 1 files are Categorical.
+// rollout after the integer ones. Version 1 files are Categorical. Version 3
+// is version 2 plus the rollout's action masks at the end (before the
+// checksum); only a learner with action masks writes it, so that the files
+// of every other learner stay version 2, byte for byte.
 constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersionMasked = 3;
 constexpr std::uint8_t kKindDiscrete = 0, kKindGaussian = 1;
 
 // "5 actions" / "2-dimensional Box" for errors.
@@ -105,6 +122,7 @@ class LearnerImpl final : public Learner {
     T_ = hp.num_steps;
     D_ = shape.obs_size;
     cont_ = shape.continuous();
+    masked_ = shape.action_masks;
     A_ = shape.head();
     B_ = T_ * E_;
     nets_ = hp.algo == Algo::kSnac ? 1 : N_;
@@ -131,6 +149,10 @@ class LearnerImpl final : public Learner {
     rewards_.assign(static_cast<std::size_t>(N_) * B_, 0.f);
     masks_.assign(static_cast<std::size_t>(T_ + 1) * E_, 1.f);
     bad_masks_.assign(static_cast<std::size_t>(T_ + 1) * E_, 1.f);
+    if (masked_) {  // [agent][B][A] and [agent][E][A], beside obs_ and next_obs_
+      avail_.assign(static_cast<std::size_t>(N_) * B_ * A_, 1);
+      next_avail_.assign(static_cast<std::size_t>(N_) * E_ * A_, 1);
+    }
     returns_.assign(static_cast<std::size_t>(N_) * B_, 0.f);
     if (own_critic_targets())
       own_returns_.assign(static_cast<std::size_t>(nets_) * N_ * B_, 0.f);
@@ -149,10 +171,16 @@ class LearnerImpl final : public Learner {
   const LearnerShape& shape() const override { return shape_; }
   const Hyperparams& hyperparams() const override { return hp_; }
 
-  void start(const float* obs) override {
+  using Learner::act_eval;
+  using Learner::observe;
+  using Learner::start;
+
+  void start(const float* obs, const std::uint8_t* mask) override {
+    check_mask_given("start", mask, "mask");
     for (int a = 0; a < N_; ++a)
       for (int e = 0; e < E_; ++e)
         std::memcpy(obs_at(a, 0, e), obs + (static_cast<long>(e) * N_ + a) * D_, sizeof(float) * D_);
+    if (masked_) store_masks(mask, 0);
     std::fill(masks_.begin(), masks_.end(), 1.f);
     std::fill(bad_masks_.begin(), bad_masks_.end(), 1.f);
     step_ = 0;
@@ -166,7 +194,8 @@ class LearnerImpl final : public Learner {
       backend_->forward(net_of(a), obs_at(a, step_, 0), E_, head_.data(), values_.data());
       for (int e = 0; e < E_; ++e) {
         float logp = 0.f;
-        const int action = sample(head_.data() + static_cast<long>(e) * A_, rng_, &logp);
+        const float* z = head_.data() + static_cast<long>(e) * A_;
+        const int action = masked_ ? sample_masked(z, avail_at(a, step_, e), rng_, &logp) : sample(z, rng_, &logp);
         const long idx = static_cast<long>(a) * B_ + static_cast<long>(step_) * E_ + e;
         actions_[idx] = action;
         logp_[idx] = logp;
@@ -196,9 +225,12 @@ class LearnerImpl final : public Learner {
   }
 
   void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
-               const std::uint8_t* truncated, const float* /*final_obs*/) override {
+               const std::uint8_t* truncated, const float* /*final_obs*/, const std::uint8_t* next_mask,
+               const std::uint8_t* /*final_mask*/) override {
     if (!acted_) throw std::runtime_error("learner observe(): act() was not called for this step");
+    check_mask_given("observe", next_mask, "next_mask");
     const int t = step_;
+    if (masked_) store_masks(next_mask, t + 1);
     const auto scale = static_cast<float>(hp_.reward_scale);
     for (int a = 0; a < N_; ++a)
       for (int e = 0; e < E_; ++e) {
@@ -255,6 +287,7 @@ class LearnerImpl final : public Learner {
     b.actions = cont_ ? nullptr : actions_.data();
     b.cont_actions = cont_ ? cont_actions_.data() : nullptr;
     b.old_logp = logp_.data();
+    b.masks = masked_ ? avail_.data() : nullptr;
     b.per_net_returns = own_critic_targets();
     b.returns = b.per_net_returns ? own_returns_.data() : returns_.data();
     b.value_coef = static_cast<float>(hp_.value_loss_coef);
@@ -274,6 +307,8 @@ class LearnerImpl final : public Learner {
     // after_update: the last observations start the next rollout.
     for (int a = 0; a < N_; ++a)
       std::memcpy(obs_at(a, 0, 0), next_at(a, 0), sizeof(float) * E_ * D_);
+    if (masked_)
+      for (int a = 0; a < N_; ++a) std::memcpy(avail_at(a, 0, 0), next_avail_at(a, 0), static_cast<std::size_t>(E_) * A_);
     for (int e = 0; e < E_; ++e) {
       masks_[e] = masks_[static_cast<long>(T_) * E_ + e];
       bad_masks_[e] = bad_masks_[static_cast<long>(T_) * E_ + e];
@@ -296,20 +331,24 @@ class LearnerImpl final : public Learner {
     }
   }
 
-  void act_eval(const float* obs, int n, int* actions, bool greedy) override {
+  void act_eval(const float* obs, int n, int* actions, bool greedy, const std::uint8_t* mask) override {
     check_kind("act_eval", false);
     if (n < 0) throw std::runtime_error("learner act_eval(): n must be >= 0, got " + std::to_string(n));
+    if (mask) check_mask_rows(mask, static_cast<long>(n) * N_, A_, N_, "learner act_eval()");
     for (int a = 0; a < N_; ++a) {
       eval_forward(a, obs, n);
       for (int r = 0; r < n; ++r) {
         const float* z = eval_head_.data() + static_cast<long>(r) * A_;
+        const std::uint8_t* m = mask ? mask + (static_cast<long>(r) * N_ + a) * A_ : nullptr;
         int action = 0;
-        if (greedy) {
+        if (greedy && !m) {
           for (int j = 1; j < A_; ++j)
             if (z[j] > z[action]) action = j;
+        } else if (greedy) {
+          action = masked_argmax(z, m, A_);
         } else {
           float lp;
-          action = sample(z, eval_rng_, &lp);
+          action = m ? sample_masked(z, m, eval_rng_, &lp) : sample(z, eval_rng_, &lp);
         }
         actions[static_cast<long>(r) * N_ + a] = action;
       }
@@ -351,7 +390,7 @@ class LearnerImpl final : public Learner {
     backend_->get_optim(m.data(), v.data(), steps.data());
     Writer w;
     w.bytes().append(kMagic, sizeof(kMagic));
-    w.pod(kVersion);
+    w.pod(masked_ ? kVersionMasked : kVersion);
     w.str(algo_name(hp_.algo));
     w.pod<std::uint8_t>(cont_ ? kKindGaussian : kKindDiscrete);
     w.pod<std::int32_t>(A_);
@@ -375,6 +414,10 @@ class LearnerImpl final : public Learner {
     w.vec(rewards_);
     w.vec(masks_);
     w.vec(bad_masks_);
+    if (masked_) {
+      w.vec(avail_);
+      w.vec(next_avail_);
+    }
     w.pod(fnv1a(w.bytes().data(), w.bytes().size()));
     return std::move(w.bytes());
   }
@@ -386,8 +429,12 @@ class LearnerImpl final : public Learner {
     check_learner_file(buf, path, algo_name(hp_.algo), fnv1a);
     Reader r(buf, path);
     const auto version = r.pod<std::uint32_t>();
-    if (version != 1 && version != kVersion)
-      r.fail("version " + std::to_string(version) + ", expected 1 to " + std::to_string(kVersion));
+    if (version < 1 || version > kVersionMasked)
+      r.fail("version " + std::to_string(version) + ", expected 1 to " + std::to_string(kVersionMasked));
+    const bool file_masked = version == kVersionMasked;
+    if (file_masked != masked_)
+      r.fail(file_masked ? "a learner with action masks does not fit this learner without (the environment has none)"
+                         : "a learner without action masks does not fit this learner with (the environment has them)");
     const std::string algo = r.str();
     if (algo != algo_name(hp_.algo))
       r.fail("algorithm '" + algo + "' does not match the learner's " + algo_name(hp_.algo));
@@ -438,6 +485,15 @@ class LearnerImpl final : public Learner {
     auto rewards = r.vec<float>(rewards_.size(), "rewards");
     auto masks = r.vec<float>(masks_.size(), "masks");
     auto bad_masks = r.vec<float>(bad_masks_.size(), "time-limit masks");
+    std::vector<std::uint8_t> avail, next_avail;
+    if (masked_) {
+      avail = r.vec<std::uint8_t>(avail_.size(), "action masks");
+      next_avail = r.vec<std::uint8_t>(next_avail_.size(), "next action masks");
+      for (std::uint8_t x : avail)
+        if (x > 1) r.fail("stored action mask byte " + std::to_string(x) + " is not 0 or 1");
+      for (std::uint8_t x : next_avail)
+        if (x > 1) r.fail("stored action mask byte " + std::to_string(x) + " is not 0 or 1");
+    }
     if (!r.at_checksum()) r.fail("unexpected bytes after the rollout storage");
     for (int x : actions)
       if (x < 0 || x >= A_) r.fail("stored action " + std::to_string(x) + " out of range");
@@ -463,6 +519,10 @@ class LearnerImpl final : public Learner {
     rewards_ = std::move(rewards);
     masks_ = std::move(masks);
     bad_masks_ = std::move(bad_masks);
+    if (masked_) {
+      avail_ = std::move(avail);
+      next_avail_ = std::move(next_avail);
+    }
   }
 
   // Test access (see agents/learner_internal.h).
@@ -481,6 +541,23 @@ class LearnerImpl final : public Learner {
     if (continuous == cont_) return;
     throw std::runtime_error(std::string("learner ") + what + "(): this learner has a " + kind_text() +
                              ", call the " + (cont_ ? "float" : "int") + " overload");
+  }
+  // A learner with action masks needs them, one without refuses them.
+  void check_mask_given(const char* what, const std::uint8_t* mask, const char* arg) const {
+    if (masked_ && !mask)
+      throw std::runtime_error(std::string("learner ") + what + "(): this learner has action masks; " + arg +
+                               " must be given");
+    if (!masked_ && mask)
+      throw std::runtime_error(std::string("learner ") + what + "(): this learner was made without action masks "
+                               "(LearnerShape::action_masks), got " + arg);
+  }
+  // `mask` `[env][agent][A]` into the rollout's masks of step t (t == T_: next_avail_).
+  void store_masks(const std::uint8_t* mask, int t) {
+    check_mask_rows(mask, static_cast<long>(E_) * N_, A_, N_, "learner action mask");
+    for (int a = 0; a < N_; ++a)
+      for (int e = 0; e < E_; ++e)
+        std::memcpy(t < T_ ? avail_at(a, t, e) : next_avail_at(a, e), mask + (static_cast<long>(e) * N_ + a) * A_,
+                    static_cast<std::size_t>(A_));
   }
   void check_can_act(bool continuous) const {
     check_kind("act", continuous);
@@ -518,6 +595,10 @@ class LearnerImpl final : public Learner {
     return obs_.data() + ((static_cast<long>(a) * T_ + t) * E_ + e) * D_;
   }
   float* next_at(int a, int e) { return next_obs_.data() + (static_cast<long>(a) * E_ + e) * D_; }
+  std::uint8_t* avail_at(int a, int t, int e) {
+    return avail_.data() + ((static_cast<long>(a) * T_ + t) * E_ + e) * A_;
+  }
+  std::uint8_t* next_avail_at(int a, int e) { return next_avail_.data() + (static_cast<long>(a) * E_ + e) * A_; }
 
   // Categorical sample from logits (inverse CDF on the learner's uniform);
   // writes log pi(action).
@@ -542,9 +623,43 @@ class LearnerImpl final : public Learner {
     return action;
   }
 
+  // The same sample from the softmax over the available actions of mask
+  // `m` only (the masked Categorical): unavailable actions have probability
+  // 0 and are never drawn. One uniform, as sample() draws.
+  int sample_masked(const float* z, const std::uint8_t* m, LearnerRng& rng, float* logp) const {
+    int last = -1;
+    float mx = 0.f;
+    for (int j = 0; j < A_; ++j)
+      if (m[j]) {
+        if (last < 0 || z[j] > mx) mx = z[j];
+        last = j;
+      }
+    if (last < 0) throw std::runtime_error("learner act(): an agent has no available action");
+    double sum = 0;
+    for (int j = 0; j < A_; ++j)
+      if (m[j]) sum += std::exp(static_cast<double>(z[j] - mx));
+    const double u = rng.uniform() * sum;
+    double acc = 0;
+    int action = last;
+    for (int j = 0; j < A_; ++j) {
+      if (!m[j]) continue;
+      acc += std::exp(static_cast<double>(z[j] - mx));
+      if (u < acc) {
+        action = j;
+        break;
+      }
+    }
+    float s = 0.f;
+    for (int j = 0; j < A_; ++j)
+      if (m[j]) s += std::exp(z[j] - mx);
+    *logp = z[action] - mx - std::log(s);
+    return action;
+  }
+
   Hyperparams hp_;
   LearnerShape shape_;
   bool cont_;  // diagonal Gaussian policy
+  bool masked_;  // action masks (Categorical only)
   int N_, E_, T_, D_, A_, B_, nets_;  // A_: head size (num_actions or action_dim)
   std::unique_ptr<NetBackend> backend_;
   LearnerRng rng_, eval_rng_;
@@ -554,6 +669,8 @@ class LearnerImpl final : public Learner {
   std::vector<int> actions_;
   std::vector<float> cont_actions_;
   std::vector<float> logp_, value_preds_, rewards_, masks_, bad_masks_, returns_, own_returns_;
+  // Action masks (empty without): [agent][step][env][A] for obs_, [agent][env][A] for next_obs_.
+  std::vector<std::uint8_t> avail_, next_avail_;
   std::vector<float> tmp_values_, tmp_returns_, head_, values_;
   std::vector<float> ls_, std_, inv_std_;  // Gaussian acting: one network's log_std, sigma, 1/sigma
   std::vector<double> eps_, eval_eps_;     // standard-normal draws of one act / act_eval
@@ -587,6 +704,9 @@ std::unique_ptr<Learner> Learner::create(const Hyperparams& hp, const LearnerSha
                              "positive, the other 0; got num_actions " + std::to_string(shape.num_actions) +
                              " and action_dim " + std::to_string(shape.action_dim));
   positive(shape.num_envs, "num_envs");
+  if (shape.action_masks && shape.continuous())
+    throw std::runtime_error("learner shape: action masks need Discrete actions; this learner's actions are a " +
+                             std::to_string(shape.action_dim) + "-dimensional Box");
   if (shape.num_envs != hp.num_processes)
     throw std::runtime_error("learner shape: num_envs " + std::to_string(shape.num_envs) +
                              " differs from hyperparameter num_processes " +

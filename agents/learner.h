@@ -6,14 +6,25 @@
 // rollout storage and its own random generator (for sampling actions). It is
 // driven in the order of upstream seac/train.py:
 //
-//   learner.start(obs);                      // [env][agent][feature]
+//   learner.start(obs, venv.action_mask());  // [env][agent][feature]
 //   repeat:
 //     for t in 0..num_steps-1:
 //       learner.act(actions);                // samples for the current obs
 //       venv.step(actions);
 //       learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated(),
-//                       venv.final_obs());
+//                       venv.final_obs(), venv.action_mask(), venv.final_action_mask());
 //     stats = learner.update();              // returns, losses, optimiser steps
+//
+// Action masks (LearnerShape::action_masks, for worlds with available-action
+// masks: sim::Env::action_mask): `[env][agent][num_actions]` bytes, 1 =
+// available, in sim::VectorEnv's layout. A learner made with action_masks
+// needs them in start() and observe() (every row with at least one available
+// action) and stores them with its rollout or replay; one made without
+// refuses them. Its policies never pick an unavailable action: the
+// actor-critics sample from (and learn with) the softmax over the available
+// actions only, the Q-learners take the argmax, explore and bootstrap over
+// the available actions only. Acting for evaluation takes an optional mask
+// with the same meaning, for any discrete learner.
 //
 // No LibTorch type appears in this header; implementations keep torch in
 // their .cpp files.
@@ -59,8 +70,9 @@ struct LearnerShape {
   int obs_size = 0;
   int num_actions = 0;  // Discrete(n) per agent; 0 for a continuous learner
   int num_envs = 0;     // parallel environments in the rollout
-  int action_dim = 0;   // Box dimensions per agent; 0 for a discrete learner (last, so that
-                        // brace-initialised discrete shapes {N, D, A, E} keep their meaning)
+  int action_dim = 0;   // Box dimensions per agent; 0 for a discrete learner (after num_envs, so
+                        // that brace-initialised discrete shapes {N, D, A, E} keep their meaning)
+  bool action_masks = false;  // the environment has available-action masks (discrete only)
 
   bool continuous() const { return action_dim > 0; }
   // Outputs of the policy head per agent: logits (discrete) or means (continuous).
@@ -81,8 +93,10 @@ class Learner {
   virtual const LearnerShape& shape() const = 0;
   virtual const Hyperparams& hyperparams() const = 0;
 
-  // Sets the first observations of the rollout (`[env][agent][feature]`).
-  virtual void start(const float* obs) = 0;
+  // Sets the first observations of the rollout (`[env][agent][feature]`) and,
+  // for a learner with action_masks, their masks (`[env][agent][num_actions]`).
+  virtual void start(const float* obs, const std::uint8_t* mask) = 0;
+  void start(const float* obs) { start(obs, nullptr); }
   // Samples one action per env and agent from the current observations,
   // without autograd: `[env][agent]` integers for a discrete learner,
   // `[env][agent][action_dim]` floats for a continuous one (the unclipped
@@ -96,12 +110,20 @@ class Learner {
   // `[env][agent][feature]` holds, for every env that ended, the episode's
   // last observation (before the automatic reset; sim::VectorEnv::final_obs):
   // the Q-learners store it as the transition's next state and throw
-  // std::runtime_error without it; the actor-critics ignore it.
+  // std::runtime_error without it; the actor-critics ignore it. With
+  // action_masks, `next_mask` holds next_obs's masks and `final_mask` the
+  // ended episodes' last masks (sim::VectorEnv::action_mask and
+  // final_action_mask, `[env][agent][num_actions]`); both nullptr otherwise.
   virtual void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
-                       const std::uint8_t* truncated, const float* final_obs) = 0;
+                       const std::uint8_t* truncated, const float* final_obs, const std::uint8_t* next_mask,
+                       const std::uint8_t* final_mask) = 0;
+  void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
+               const std::uint8_t* truncated, const float* final_obs) {
+    observe(next_obs, rewards, ended, truncated, final_obs, nullptr, nullptr);
+  }
   void observe(const float* next_obs, const float* rewards, const std::uint8_t* ended,
                const std::uint8_t* truncated) {
-    observe(next_obs, rewards, ended, truncated, nullptr);
+    observe(next_obs, rewards, ended, truncated, nullptr, nullptr, nullptr);
   }
   // After num_steps observe() calls: computes returns, updates every agent,
   // and makes the last observations the start of the next rollout.
@@ -113,12 +135,17 @@ class Learner {
   // randomness depends on the seed it is given, never on earlier evaluations
   // or on training.
   // The float overload writes `[n][agent][action_dim]`; greedy is the mean.
-  virtual void act_eval(const float* obs, int n, int* actions, bool greedy) = 0;
+  // `mask` (`[n][agent][num_actions]`, nullptr: every action available)
+  // restricts the int overload to the available actions, for any discrete
+  // learner: greedy takes the best available one, sampling the policy
+  // renormalised over them (Q-learners: exploration among them).
+  virtual void act_eval(const float* obs, int n, int* actions, bool greedy, const std::uint8_t* mask) = 0;
+  void act_eval(const float* obs, int n, int* actions, bool greedy) { act_eval(obs, n, actions, greedy, nullptr); }
   virtual void act_eval(const float* obs, int n, float* actions, bool greedy) = 0;
   virtual void seed_eval(std::uint64_t seed) = 0;
   // The networks' outputs for `obs` `[n][agent][feature]`: the policy head
   // `[n][agent][head()]` (logits, or Gaussian means) and values `[n][agent]`
-  // (no autograd).
+  // (no autograd). No masks: the head is the networks' raw output.
   virtual void forward_eval(const float* obs, int n, float* head, float* values) = 0;
   // Q-learners: the head is the Q-values and the values are max_a Q.
   // Continuous learners: every agent's log standard deviations

@@ -93,6 +93,12 @@ struct UpdateBatch {
   const int* actions = nullptr;     // [agent][B] (Categorical)
   const float* cont_actions = nullptr;  // [agent][B][actions] (Gaussian)
   const float* old_logp = nullptr;  // [agent][B] log pi_k(a_k|o_k) when acting
+  // Categorical with action masks: [agent][B][actions] bytes, 1 = available.
+  // Every row of block k (agent k's samples) is evaluated under agent k's
+  // mask of that sample, whichever network evaluates it: the softmax, log pi,
+  // entropy and SEAC's importance weights are over the available actions
+  // only. nullptr: every action is available (the plain softmax).
+  const std::uint8_t* masks = nullptr;
   // Targets for net n on agent k's samples: returns + (n * num_agents + k) * B
   // when per_net_returns (seac_own_critic_targets), else returns + k * B.
   const float* returns = nullptr;

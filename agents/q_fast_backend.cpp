@@ -9,7 +9,7 @@
 //   dQ(o_r, a_r) = 2 * (Q(o_r, a_r) - y_r) / n_own             (own rows)
 //                = 2 * lambda * (Q(o_r, a_r) - y_r) / n_other   (other rows)
 // then back through fc3, ReLU, fc2, ReLU, fc1. No allocation after
-// construction.
+// construction. Action masks only restrict the targets' max / argmax.
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "agents/action_mask.h"
 #include "agents/kernels.h"
 #include "agents/q_net.h"
 
@@ -133,14 +134,19 @@ class FastQBackend final : public QBackend {
     add_bias(m, A, p + L.b3, q);
   }
 
-  // Row maxima (first index of the maximum into best_ when `arg`).
-  void row_max(int m, const float* q, float* out, bool arg) {
+  // Row maxima (first index of the maximum into best_ when `arg`); with
+  // `masks` [m][A] over each row's available entries only.
+  void row_max(int m, const float* q, float* out, bool arg, const std::uint8_t* masks) {
     const int A = layout_.shape.actions;
     for (int r = 0; r < m; ++r) {
       const float* row = q + static_cast<long>(r) * A;
       int k = 0;
-      for (int j = 1; j < A; ++j)
-        if (row[j] > row[k]) k = j;
+      if (!masks) {
+        for (int j = 1; j < A; ++j)
+          if (row[j] > row[k]) k = j;
+      } else {
+        k = masked_argmax(row, masks + static_cast<long>(r) * A, A);
+      }
       out[r] = row[k];
       if (arg) best_[r] = k;
     }
@@ -152,12 +158,12 @@ class FastQBackend final : public QBackend {
     switch (b.targets) {
       case Targets::kSimple:
         forward(target(net), b.next_obs, R, qn_.data());
-        row_max(R, qn_.data(), next_.data(), false);
+        row_max(R, qn_.data(), next_.data(), false, b.next_masks);
         break;
       case Targets::kDouble:
       case Targets::kOurDouble: {
         forward(online(net), b.next_obs, R, qn_.data());
-        row_max(R, qn_.data(), next_.data(), true);
+        row_max(R, qn_.data(), next_.data(), true, b.next_masks);
         const float* other = b.targets == Targets::kDouble ? target(net) : online(net == 0 ? 1 : 0);
         forward(other, b.next_obs, R, qn_.data());
         for (int r = 0; r < R; ++r) next_[r] = qn_[static_cast<long>(r) * A + best_[r]];
@@ -166,7 +172,7 @@ class FastQBackend final : public QBackend {
       case Targets::kOurClipped:
         for (int j = 0; j < nets_; ++j) {
           forward(online(j), b.next_obs, R, qn_.data());
-          row_max(R, qn_.data(), j == 0 ? next_.data() : y_.data(), false);
+          row_max(R, qn_.data(), j == 0 ? next_.data() : y_.data(), false, b.next_masks);
           if (j > 0)
             for (int r = 0; r < R; ++r) next_[r] = std::min(next_[r], y_[r]);
         }

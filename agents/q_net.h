@@ -21,7 +21,10 @@
 //   loss = mean_{own rows} (Q_i(o, a) - y)^2 + lambda * mean_{other rows} (Q_i(o, a) - y)^2
 // (upstream's two MSELoss terms; IQL has only own rows). The gradient is
 // clipped to max_grad_norm (upstream: 0.5) and Adam takes one step.
-// Argmax and max take the first of equal values.
+// Argmax and max take the first of equal values. With action masks
+// (QBatch::next_masks) every max and argmax over b above runs over the next
+// state's available actions only (the transition's own next-state mask,
+// whichever agent's network evaluates it).
 #pragma once
 
 #include <cstdint>
@@ -69,6 +72,7 @@ struct QBatch {
   const float* rewards = nullptr;    // [R]
   const float* next_obs = nullptr;   // [R][obs]
   const float* dones = nullptr;      // [R]: 1 for a true episode end (used only with done_mask)
+  const std::uint8_t* next_masks = nullptr;  // [R][actions]: o''s available actions; nullptr: all
   int own_begin = 0, own_end = 0;    // the agent's own rows; the others are weighted by lambda
   float lambda = 1.f;
   float gamma = 0.99f;

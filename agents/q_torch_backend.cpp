@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -170,13 +171,22 @@ class TorchQBackend final : public QBackend {
     torch::NoGradGuard guard;
     const int R = b.rows;
     const torch::Tensor next = blob(b.next_obs, {R, layout_.shape.obs});
+    // With next-state masks, unavailable Q-values at -inf before every max / argmax.
+    const torch::Tensor unavailable =
+        b.next_masks ? torch::from_blob(const_cast<std::uint8_t*>(b.next_masks), {R, layout_.shape.actions},
+                                        torch::kUInt8)
+                           .eq(0)
+                     : torch::Tensor();
+    auto avail = [&](const torch::Tensor& q) {
+      return unavailable.defined() ? q.masked_fill(unavailable, -std::numeric_limits<float>::infinity()) : q;
+    };
     torch::Tensor bootstrap;  // [R]
     switch (b.targets) {
       case Targets::kSimple:
-        bootstrap = std::get<0>(target_[i]->forward(next).max(1));
+        bootstrap = std::get<0>(avail(target_[i]->forward(next)).max(1));
         break;
       case Targets::kDouble: {
-        const torch::Tensor best = online_[i]->forward(next).argmax(1, true);
+        const torch::Tensor best = avail(online_[i]->forward(next)).argmax(1, true);
         bootstrap = target_[i]->forward(next).gather(1, best).squeeze(1);
         break;
       }
@@ -184,13 +194,14 @@ class TorchQBackend final : public QBackend {
         if (num_nets() < 2)
           throw std::invalid_argument("Q update: targets our-double need at least two networks");
         const int j = i == 0 ? 1 : 0;
-        const torch::Tensor best = online_[i]->forward(next).argmax(1, true);
+        const torch::Tensor best = avail(online_[i]->forward(next)).argmax(1, true);
         bootstrap = online_[j]->forward(next).gather(1, best).squeeze(1);
         break;
       }
       case Targets::kOurClipped: {
         std::vector<torch::Tensor> maxima;
-        for (int j = 0; j < num_nets(); ++j) maxima.push_back(std::get<0>(online_[j]->forward(next).max(1)));
+        for (int j = 0; j < num_nets(); ++j)
+          maxima.push_back(std::get<0>(avail(online_[j]->forward(next)).max(1)));
         bootstrap = std::get<0>(torch::stack(maxima).min(0));
         break;
       }

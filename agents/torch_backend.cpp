@@ -3,8 +3,11 @@
 // a2c-ppo-acktr's DiagGaussian: dist.fc_mean and dist.logstd), autograd
 // losses written as seac/a2c.py writes them, torch::nn::utils::clip_grad_norm_
 // and torch::optim::Adam per network. The fast backend is tested against it.
+// With action masks (UpdateBatch::masks) the Categorical's unavailable
+// logits are set to -inf before log_softmax, as a masked Categorical is.
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -167,6 +170,11 @@ class TorchBackend final : public NetBackend {
         gaussian ? blob(b.cont_actions, {N * B, A})
                  : torch::from_blob(const_cast<int*>(b.actions), {N * B}, torch::kInt32).to(torch::kLong);
     const torch::Tensor old_logp = blob(b.old_logp, {N, B});
+    // Action masks: the rows' available actions ([N * B, A], true = available).
+    const torch::Tensor avail =
+        b.masks && !gaussian
+            ? torch::from_blob(const_cast<std::uint8_t*>(b.masks), {N * B, A}, torch::kUInt8).to(torch::kBool)
+            : torch::Tensor();
     const float vc = b.value_coef, ec = b.entropy_coef, lam = b.seac_coef;
     const double half_log_2pi = 0.5 * std::log(2.0 * 3.14159265358979323846);
 
@@ -176,6 +184,7 @@ class TorchBackend final : public NetBackend {
       const bool iac = b.algo == Algo::kIac;
       const torch::Tensor x = iac ? obs_all.narrow(0, n * B, B) : obs_all;
       const torch::Tensor a = iac ? act_all.narrow(0, n * B, B) : act_all;
+      const torch::Tensor m = !avail.defined() ? avail : iac ? avail.narrow(0, n * B, B) : avail;
       auto [values, head] = nets_[n]->forward(x);
       torch::Tensor logp, entropy;
       if (gaussian) {
@@ -185,10 +194,18 @@ class TorchBackend final : public NetBackend {
         const torch::Tensor var = (2 * log_std).exp();
         logp = (-(a - head).pow(2) / (2 * var) - log_std - half_log_2pi).sum(1);
         entropy = (0.5 + half_log_2pi + log_std).sum().expand({head.size(0)});
-      } else {
+      } else if (!m.defined()) {
         const torch::Tensor log_probs = torch::log_softmax(head, 1);
         logp = log_probs.gather(1, a.unsqueeze(1)).squeeze(1);
         entropy = -(log_probs.exp() * log_probs).sum(1);
+      } else {
+        // Unavailable logits at -inf leave the softmax (p = 0); their
+        // log-probabilities are zeroed before p log p (0 * -inf would be NaN,
+        // in the entropy and in its gradient).
+        const torch::Tensor log_probs =
+            torch::log_softmax(head.masked_fill(m.logical_not(), -std::numeric_limits<float>::infinity()), 1);
+        logp = log_probs.gather(1, a.unsqueeze(1)).squeeze(1);
+        entropy = -(log_probs.exp() * log_probs.masked_fill(m.logical_not(), 0.f)).sum(1);
       }
       // Block k of the rows: agent k's samples (IAC: only its own block 0).
       auto block = [&](const torch::Tensor& t, int k) { return iac ? t : t.narrow(0, k * B, B); };

@@ -22,27 +22,35 @@ def _layer(self, x, w, b):
     # x [n, agents, in], w [agents, out, in], b [agents, out]
     return torch.einsum('nai,aoi->nao', [x, w]) + b
 
-def actor(self, obs):
+def _masked(self, head, mask: Optional[torch.Tensor]):
+    # mask [..., num_actions], nonzero = available: unavailable logits at -inf
+    if mask is None:
+        return head
+    assert self.action_dim == 0, "a continuous policy takes no action mask"
+    assert mask.shape == head.shape, "the action mask's shape differs from the logits'"
+    return head.masked_fill(mask == 0, float("-inf"))
+
+def actor(self, obs, mask: Optional[torch.Tensor] = None):
     h = torch.relu(self._layer(obs, self.actor_0_weight, self.actor_0_bias))
     h = torch.relu(self._layer(h, self.actor_2_weight, self.actor_2_bias))
-    return self._layer(h, self.HEAD_weight, self.HEAD_bias)
+    return self._masked(self._layer(h, self.HEAD_weight, self.HEAD_bias), mask)
 
 def critic(self, obs):
     h = torch.relu(self._layer(obs, self.critic_0_weight, self.critic_0_bias))
     h = torch.relu(self._layer(h, self.critic_2_weight, self.critic_2_bias))
     return self._layer(h, self.critic_linear_weight, self.critic_linear_bias).squeeze(-1)
 
-def forward(self, obs):
-    return self.actor(obs), self.critic(obs)
+def forward(self, obs, mask: Optional[torch.Tensor] = None):
+    return self.actor(obs, mask), self.critic(obs)
 
 def _agent_layer(self, x, w, b, agent: int):
     # x [n, in], w [agents, out, in], b [agents, out]
     return torch.matmul(x, w[agent].t()) + b[agent]
 
-def agent_forward(self, agent: int, obs):
+def agent_forward(self, agent: int, obs, mask: Optional[torch.Tensor] = None):
     h = torch.relu(self._agent_layer(obs, self.actor_0_weight, self.actor_0_bias, agent))
     h = torch.relu(self._agent_layer(h, self.actor_2_weight, self.actor_2_bias, agent))
-    logits = self._agent_layer(h, self.HEAD_weight, self.HEAD_bias, agent)
+    logits = self._masked(self._agent_layer(h, self.HEAD_weight, self.HEAD_bias, agent), mask)
     c = torch.relu(self._agent_layer(obs, self.critic_0_weight, self.critic_0_bias, agent))
     c = torch.relu(self._agent_layer(c, self.critic_2_weight, self.critic_2_bias, agent))
     value = self._agent_layer(c, self.critic_linear_weight, self.critic_linear_bias, agent)
@@ -85,6 +93,7 @@ void export_torchscript(Learner& learner, const std::string& path) {
   m.register_attribute("obs_size", c10::IntType::get(), learner.shape().obs_size);
   m.register_attribute("num_actions", c10::IntType::get(), learner.shape().num_actions);
   m.register_attribute("action_dim", c10::IntType::get(), learner.shape().action_dim);
+  m.register_attribute("action_masks", c10::BoolType::get(), learner.shape().action_masks);
   if (gaussian) {
     torch::Tensor log_std = torch::empty({agents, A}, torch::kFloat32);
     learner.log_std(log_std.data_ptr<float>());

@@ -3,11 +3,20 @@
 //
 // The file holds one module with every agent's actor and critic stacked along
 // a leading agent axis (SNAC's shared network is repeated for every agent):
-//   forward(obs [n, agents, obs]) -> (head [n, agents, H], values [n, agents])
-//   actor(obs) -> head, critic(obs) -> values          (same shapes)
-//   agent_forward(agent: int, obs [n, obs]) -> (head [n, H], values [n])
-// and the integer attributes num_agents, obs_size, num_actions and
-// action_dim. The networks are upstream's (seac/model.py): two ReLU layers
+//   forward(obs [n, agents, obs], mask=None) -> (head [n, agents, H], values [n, agents])
+//   actor(obs, mask=None) -> head, critic(obs) -> values          (same shapes)
+//   agent_forward(agent: int, obs [n, obs], mask=None) -> (head [n, H], values [n])
+// the integer attributes num_agents, obs_size, num_actions and action_dim,
+// and the bool attribute action_masks (the policy was trained on a world
+// with available-action masks). Action masks are an input, because a
+// module cannot know the state's available actions: `mask` (the head's
+// shape, nonzero = available, any integer or bool dtype; sim's
+// Env::action_mask) sets the logits of unavailable actions to -inf, so that
+// softmax / Categorical(logits=...) / argmax of the head give the masked
+// policy the learner acts with. Without a mask the head is the raw logits,
+// which for an action_masks policy put probability on unavailable actions:
+// pass the mask whenever the policy picks actions in a masked world. A
+// continuous policy raises on a mask; a mask of another shape raises. The networks are upstream's (seac/model.py): two ReLU layers
 // for the actor and for the critic, a linear critic head and a linear policy
 // head. For a discrete learner the head is the logits of a Categorical
 // distribution (H = num_actions, action_dim = 0). For a continuous learner

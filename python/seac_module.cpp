@@ -7,6 +7,10 @@
 //   are exposed once as numpy views (no copy); `step` writes into them in
 //   place with the GIL released, and allocates nothing.
 // - PolicyCore: a learner loaded from a checkpoint (train::load_policy).
+// Worlds with available-action masks expose them as bool arrays
+// ([agent, n] from EnvCore, views [env, agent, n] from VectorCore, None for
+// worlds without), and PolicyCore.act takes one to act among the available
+// actions.
 // Every error of the project (sim::Error, std::runtime_error: one line naming
 // the field and value, as the CLI prints it) becomes ValueError; a wrong
 // action dtype is TypeError.
@@ -151,6 +155,15 @@ class EnvCore {
   std::vector<float> rewards() const {
     return std::vector<float>(env_->rewards(), env_->rewards() + env_->num_agents());
   }
+  // [agents, n] bool (True = available), a new array; None without masks.
+  py::object action_mask() const {
+    const std::uint8_t* m = env_->action_mask();
+    if (!m) return py::none();
+    const int n = env_->action_space().n();
+    py::array a(py::dtype("bool"), {env_->num_agents(), n});
+    std::copy(m, m + static_cast<long>(env_->num_agents()) * n, static_cast<std::uint8_t*>(a.mutable_data()));
+    return std::move(a);
+  }
   std::string state() const { return env_->state().dump(); }
   std::string info() const { return env_->step_info().dump(); }
   void set_state(const std::string& text) {
@@ -244,6 +257,14 @@ class VectorCore {
   py::array truncated_view(py::object self) {
     return py::array(py::dtype("bool"), {venv_->num_envs()}, {1}, venv_->truncated(), self);
   }
+  // [env, agent, n] bool views of the masks (None without masks).
+  py::object mask_view(py::object self, bool final) {
+    const std::uint8_t* m = final ? venv_->final_action_mask() : venv_->action_mask();
+    if (!m) return py::none();
+    const py::ssize_t n = venv_->action_space().n(), agents = venv_->num_agents();
+    return py::array(py::dtype("bool"), {static_cast<py::ssize_t>(venv_->num_envs()), agents, n},
+                     {agents * n, n, static_cast<py::ssize_t>(1)}, m, self);
+  }
 
   py::list finished() const {
     py::list out;
@@ -285,17 +306,31 @@ class PolicyCore {
   }
 
   // Discrete: int32 [n, agents]; continuous: float32 [n, agents, action_dim]
-  // (unclipped Gaussian samples, or the means when greedy).
-  py::array act(const py::array& obs, bool greedy) {
+  // (unclipped Gaussian samples, or the means when greedy). `mask` (None, or
+  // [n, agents, num_actions], nonzero = available): discrete actions among
+  // the available ones only.
+  py::array act(const py::array& obs, bool greedy, const py::object& mask) {
     auto o = check_obs(obs);
     const int n = static_cast<int>(o.shape(0));
     if (shape().continuous()) {
+      if (!mask.is_none()) throw std::runtime_error("mask: a continuous policy takes no action mask");
       py::array_t<float> a({n, shape().num_agents, shape().action_dim});
       p_.learner->act_eval(o.data(), n, a.mutable_data(), greedy);
       return std::move(a);
     }
+    py::array_t<bool, py::array::c_style | py::array::forcecast> m;
+    if (!mask.is_none()) {
+      m = py::array_t<bool, py::array::c_style | py::array::forcecast>(py::array::ensure(mask));
+      if (!m || m.ndim() != 3 || m.shape(0) != n || m.shape(1) != shape().num_agents ||
+          m.shape(2) != shape().num_actions)
+        throw std::runtime_error("mask: shape " + (m ? shape_text(m) : std::string("?")) +
+                                 " does not fit the observations and policy ([" + std::to_string(n) + ", " +
+                                 std::to_string(shape().num_agents) + ", " + std::to_string(shape().num_actions) +
+                                 "])");
+    }
+    const auto* mp = mask.is_none() ? nullptr : reinterpret_cast<const std::uint8_t*>(m.data());
     py::array_t<std::int32_t> a({n, shape().num_agents});
-    p_.learner->act_eval(o.data(), n, a.mutable_data(), greedy);
+    p_.learner->act_eval(o.data(), n, a.mutable_data(), greedy, mp);
     return std::move(a);
   }
 
@@ -371,6 +406,7 @@ PYBIND11_MODULE(_seac, m) {
       .def("reset", &EnvCore::reset, py::arg("seed") = py::none())
       .def("step", &EnvCore::step)
       .def("obs", &EnvCore::obs)
+      .def("action_mask", &EnvCore::action_mask)
       .def("rewards", &EnvCore::rewards)
       .def_property_readonly("done", [](const EnvCore& c) { return c.env().done(); })
       .def_property_readonly("truncated", [](const EnvCore& c) { return c.env().truncated(); })
@@ -394,6 +430,8 @@ PYBIND11_MODULE(_seac, m) {
       .def("rewards_view", [](py::object self) { return self.cast<VectorCore&>().rewards_view(self); })
       .def("terminated_view", [](py::object self) { return self.cast<VectorCore&>().terminated_view(self); })
       .def("truncated_view", [](py::object self) { return self.cast<VectorCore&>().truncated_view(self); })
+      .def("action_mask_view", [](py::object self) { return self.cast<VectorCore&>().mask_view(self, false); })
+      .def("final_action_mask_view", [](py::object self) { return self.cast<VectorCore&>().mask_view(self, true); })
       .def("finished", &VectorCore::finished);
 
   py::class_<PolicyCore>(m, "PolicyCore")
@@ -402,11 +440,12 @@ PYBIND11_MODULE(_seac, m) {
       .def_property_readonly("obs_size", [](const PolicyCore& p) { return p.shape().obs_size; })
       .def_property_readonly("num_actions", [](const PolicyCore& p) { return p.shape().num_actions; })
       .def_property_readonly("action_dim", [](const PolicyCore& p) { return p.shape().action_dim; })
+      .def_property_readonly("action_masks", [](const PolicyCore& p) { return p.shape().action_masks; })
       .def("log_std", &PolicyCore::log_std)
       .def_property_readonly("checkpoint", [](const PolicyCore& p) { return p.loaded().checkpoint; })
       .def_property_readonly("timesteps", [](const PolicyCore& p) { return p.loaded().timesteps; })
       .def_property_readonly("config", [](const PolicyCore& p) { return p.loaded().config.to_json().dump(); })
-      .def("act", &PolicyCore::act, py::arg("obs"), py::arg("greedy") = false)
+      .def("act", &PolicyCore::act, py::arg("obs"), py::arg("greedy") = false, py::arg("mask") = py::none())
       .def("forward", &PolicyCore::forward)
       .def("seed", &PolicyCore::seed)
       .def("export_torchscript", &PolicyCore::export_torchscript);

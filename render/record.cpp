@@ -27,6 +27,26 @@ PolicyFn random_policy(std::uint64_t seed) {
         }
       return;
     }
+    if (const std::uint8_t* mask = env.action_mask()) {  // uniform over each agent's available actions
+      const int n = space.n();
+      for (int a = 0; a < env.num_agents(); ++a) {
+        const std::uint8_t* m = mask + static_cast<std::size_t>(a) * n;
+        std::uint64_t count = 0;
+        for (int j = 0; j < n; ++j) count += m[j] != 0;
+        if (count == 0)
+          throw std::runtime_error("random policy: agent " + std::to_string(a) + " of " + env.family() +
+                                   " has no available action");
+        std::uint64_t k = rng->below(count);
+        int action = 0;
+        for (int j = 0; j < n; ++j)
+          if (m[j] && k-- == 0) {
+            action = j;
+            break;
+          }
+        actions.ints()[a] = action;
+      }
+      return;
+    }
     for (int a = 0; a < env.num_agents(); ++a)
       for (int d = 0; d < dims; ++d)
         actions.ints()[a * dims + d] = static_cast<int>(rng->below(static_cast<std::uint64_t>(space.nvec[d])));

@@ -27,7 +27,9 @@ using PolicyFn = std::function<void(const sim::Env& env, sim::ActionBuffer& acti
 
 // Uniform random actions from a generator of its own (seeded with `seed`),
 // so the environment's generator is untouched: every discrete choice, or
-// uniform in a Box (whose bounds must then be finite).
+// uniform in a Box (whose bounds must then be finite). In a world with
+// action masks (Env::action_mask), uniform over each agent's available
+// actions.
 PolicyFn random_policy(std::uint64_t seed);
 
 struct RecordOptions {

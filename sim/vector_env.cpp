@@ -18,6 +18,8 @@ VectorEnv::VectorEnv(std::vector<std::unique_ptr<Env>> envs, int time_limit)
     if (!e || e->family() != first.family() || e->num_agents() != first.num_agents() ||
         e->obs_size() != first.obs_size() || e->action_space().nvec != first.action_space().nvec)
       throw Error("vector env: every copy must be the same environment");
+    if ((e->action_mask() != nullptr) != (first.action_mask() != nullptr))
+      throw Error("vector env: action masks in some copies but not in others");
   }
   const std::size_t n = envs_.size();
   const auto agents = static_cast<std::size_t>(first.num_agents());
@@ -29,12 +31,20 @@ VectorEnv::VectorEnv(std::vector<std::unique_ptr<Env>> envs, int time_limit)
   truncated_.assign(n, 0);
   steps_.assign(n, 0);
   finished_.reserve(n);
+  if (first.action_mask()) {
+    masks_.assign(n * agents * static_cast<std::size_t>(first.action_space().n()), 1);
+    final_masks_.assign(masks_.size(), 1);
+  }
 }
 
 void VectorEnv::copy_obs(int i) {
   const Env& e = *envs_[static_cast<std::size_t>(i)];
   const std::size_t block = static_cast<std::size_t>(e.num_agents()) * e.obs_size();
   std::memcpy(obs_.data() + static_cast<std::size_t>(i) * block, e.obs_all(), block * sizeof(float));
+  if (!masks_.empty()) {
+    const std::size_t mblock = static_cast<std::size_t>(e.num_agents()) * e.action_space().n();
+    std::memcpy(masks_.data() + static_cast<std::size_t>(i) * mblock, e.action_mask(), mblock);
+  }
 }
 
 void VectorEnv::reset(std::uint64_t seed) {
@@ -81,6 +91,10 @@ void VectorEnv::step(Actions actions) {
       steps_[ui] = 0;
       const std::size_t block = static_cast<std::size_t>(agents) * e.obs_size();
       std::memcpy(final_obs_.data() + ui * block, e.obs_all(), block * sizeof(float));
+      if (!final_masks_.empty()) {
+        const std::size_t mblock = static_cast<std::size_t>(agents) * e.action_space().n();
+        std::memcpy(final_masks_.data() + ui * mblock, e.action_mask(), mblock);
+      }
       e.reset();
     }
     copy_obs(i);

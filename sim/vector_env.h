@@ -37,7 +37,8 @@ struct EpisodeStats {
 
 class VectorEnv {
  public:
-  // `envs` must be non-empty and all of one family and size.
+  // `envs` must be non-empty and all of one family and size (with masks in
+  // all copies or in none).
   VectorEnv(std::vector<std::unique_ptr<Env>> envs, int time_limit);
 
   int num_envs() const { return static_cast<int>(envs_.size()); }
@@ -61,6 +62,15 @@ class VectorEnv {
   // copies' slots hold an earlier episode's or zeros. The Q-learners store it
   // as the transition's next state.
   const float* final_obs() const { return final_obs_.data(); }
+  // `[env][agent][n]` available actions for obs() (1 = available,
+  // n = action_space().n()); nullptr when the world has no masks.
+  const std::uint8_t* action_mask() const { return masks_.empty() ? nullptr : masks_.data(); }
+  // `[env][agent][n]`: for a copy whose last step ended its episode, that
+  // episode's last mask (beside final_obs()); other copies' slots hold an
+  // earlier episode's or all ones. nullptr when the world has no masks. The
+  // Q-learners store it as the transition's next-state mask.
+  const std::uint8_t* final_action_mask() const { return final_masks_.empty() ? nullptr : final_masks_.data(); }
+  bool has_action_masks() const { return !masks_.empty(); }
   // `[env]`: 1 if the last step ended the copy's episode (by the env or the limit).
   const std::uint8_t* ended() const { return ended_.data(); }
   // `[env]`: 1 if the end was the time limit's, not the environment's (bootstrap).
@@ -76,7 +86,8 @@ class VectorEnv {
     return returns_.data() + static_cast<std::size_t>(i) * num_agents();
   }
 
-  // Checkpointing: every copy's state, generator and episode counters.
+  // Checkpointing: every copy's state, generator and episode counters (the
+  // masks are the environments' own after set_state).
   nlohmann::json save() const;
   void load(const nlohmann::json& j);
 
@@ -87,6 +98,7 @@ class VectorEnv {
   int time_limit_;
   std::vector<float> obs_, final_obs_, rewards_, returns_;
   std::vector<std::uint8_t> ended_, truncated_;
+  std::vector<std::uint8_t> masks_, final_masks_;  // empty without action masks
   std::vector<int> steps_;
   std::vector<EpisodeStats> finished_;
 };

@@ -226,7 +226,7 @@ void record_training_video(const train::VideoRequest& r) {
   std::unique_ptr<sim::Env> env = sim::make_env(r.config.env_id, r.config.env_args);
   agents::Learner* learner = &r.learner;
   const render::PolicyFn policy = [learner](const sim::Env& e, sim::ActionBuffer& actions) {
-    train::act_eval(*learner, e.obs_all(), 1, actions, /*greedy=*/true);
+    train::act_eval(*learner, e.obs_all(), 1, actions, /*greedy=*/true, e.action_mask());
   };
   render::RecordOptions ro;
   ro.max_steps = r.config.time_limit;

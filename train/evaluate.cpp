@@ -19,6 +19,7 @@ agents::LearnerShape learner_shape_for(const sim::Env& env, int num_envs, const 
   shape.num_actions = as.discrete() ? as.n() : 0;
   shape.action_dim = as.discrete() ? 0 : as.dims();
   shape.num_envs = num_envs;
+  shape.action_masks = env.action_mask() != nullptr;
   return shape;
 }
 
@@ -45,11 +46,12 @@ void check_env_fits(const sim::Env& env, const agents::LearnerShape& shape, cons
                            env_text + ")");
 }
 
-void act_eval(agents::Learner& learner, const float* obs, int n, sim::ActionBuffer& actions, bool greedy) {
+void act_eval(agents::Learner& learner, const float* obs, int n, sim::ActionBuffer& actions, bool greedy,
+              const std::uint8_t* mask) {
   if (actions.is_float())
     learner.act_eval(obs, n, actions.floats(), greedy);
   else
-    learner.act_eval(obs, n, actions.ints(), greedy);
+    learner.act_eval(obs, n, actions.ints(), greedy, mask);
 }
 
 EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, int time_limit, int episodes,
@@ -79,7 +81,7 @@ EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, i
     if (++steps > kMaxSteps)
       throw std::runtime_error("evaluation on " + spec.id + ": no episode end after " + std::to_string(kMaxSteps) +
                                " steps; set a time limit");
-    act_eval(learner, venv.obs(), episodes, actions, greedy);
+    act_eval(learner, venv.obs(), episodes, actions, greedy, venv.action_mask());
     venv.step(actions);
     for (const auto& ep : venv.finished()) {
       const auto e = static_cast<std::size_t>(ep.env);

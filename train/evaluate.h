@@ -20,14 +20,16 @@ struct EvalResult {
 
 // Runs `episodes` episodes, one on each of `episodes` copies of `spec` seeded
 // `seed + i`, under the time limit, all stepped together; actions from
-// `act_eval` (greedy: the mode, else sampled). Throws std::runtime_error if
+// `act_eval` (greedy: the mode, else sampled; for a world with action masks,
+// among each state's available actions). Throws std::runtime_error if
 // the environment does not fit the learner (agent count, observation size,
 // action count).
 EvalResult evaluate_policy(agents::Learner& learner, const sim::EnvSpec& spec, int time_limit, int episodes,
                            bool greedy, std::uint64_t seed);
 
 // The learner shape for `env`'s agents: a Categorical policy for one
-// Discrete action per agent, a Gaussian one for a Box. Throws
+// Discrete action per agent, a Gaussian one for a Box; action_masks when
+// the environment has available-action masks. Throws
 // std::runtime_error (prefixed by `what`) for other action spaces.
 agents::LearnerShape learner_shape_for(const sim::Env& env, int num_envs, const std::string& what);
 // "3 agents, 16 observation features, Discrete(5)" (or "Box(2)").
@@ -35,7 +37,10 @@ std::string shape_text(const agents::LearnerShape& shape);
 // Throws std::runtime_error, one line naming both shapes, unless the policy
 // `shape` fits `env` (agents, observation size, action kind and size).
 void check_env_fits(const sim::Env& env, const agents::LearnerShape& shape, const std::string& what);
-// act_eval into a buffer of the environment's kind (ints or floats).
-void act_eval(agents::Learner& learner, const float* obs, int n, sim::ActionBuffer& actions, bool greedy);
+// act_eval into a buffer of the environment's kind (ints or floats), the
+// integer actions restricted to `mask` (`[n][agent][num_actions]`, the
+// environment's available actions; nullptr: every action).
+void act_eval(agents::Learner& learner, const float* obs, int n, sim::ActionBuffer& actions, bool greedy,
+              const std::uint8_t* mask);
 
 }  // namespace seac::train

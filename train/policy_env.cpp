@@ -33,7 +33,7 @@ PolicyEnv make_policy_env(const std::string& command, const std::string& checkpo
                           command + ": checkpoint " + p.loaded->checkpoint + " on " + p.env_id);
     agents::Learner* learner = p.loaded->learner.get();
     p.policy = [learner, greedy](const sim::Env& e, sim::ActionBuffer& actions) {
-      train::act_eval(*learner, e.obs_all(), 1, actions, greedy);
+      train::act_eval(*learner, e.obs_all(), 1, actions, greedy, e.action_mask());
     };
   }
   return p;

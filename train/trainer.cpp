@@ -124,6 +124,7 @@ json shape_json(const agents::LearnerShape& s) {
   json j{{"num_agents", s.num_agents}, {"obs_size", s.obs_size}, {"num_actions", s.num_actions},
          {"num_envs", s.num_envs}};
   if (s.action_dim > 0) j["action_dim"] = s.action_dim;
+  if (s.action_masks) j["action_masks"] = true;  // only then, so that other checkpoints keep their shape
   return j;
 }
 
@@ -164,7 +165,7 @@ class Session {
 
   void start_fresh() {
     b_.venv->reset(cfg_.seed);
-    b_.learner->start(b_.venv->obs());
+    b_.learner->start(b_.venv->obs(), b_.venv->action_mask());
     if (!opt_.out_dir.empty()) {
       fs::create_directories(opt_.out_dir);
       write_file_atomic(path("config.json"), cfg_.to_json().dump(2) + "\n");
@@ -260,7 +261,8 @@ class Session {
         else
           learner.act(actions.ints());
         venv.step(actions);
-        learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated(), venv.final_obs());
+        learner.observe(venv.obs(), venv.rewards(), venv.ended(), venv.truncated(), venv.final_obs(),
+                        venv.action_mask(), venv.final_action_mask());
         for (const auto& ep : venv.finished()) window_.add_episode(ep);
         if (!truncation_checked_) count_truncations(venv);
       }
@@ -579,6 +581,7 @@ LoadedPolicy load_policy(const std::string& path, bool best) {
     shape.num_actions = int_at<int>(sh, "num_actions", p.checkpoint);
     shape.num_envs = int_at<int>(sh, "num_envs", p.checkpoint);
     if (sh.contains("action_dim")) shape.action_dim = int_at<int>(sh, "action_dim", p.checkpoint);
+    if (sh.contains("action_masks")) shape.action_masks = sh.at("action_masks").get<bool>();
     p.learner = agents::Learner::create(p.config.hp, shape, p.config.seed);
   } catch (const json::exception& e) {
     throw std::runtime_error(p.checkpoint + "/trainer.json: " + e.what());

@@ -10,6 +10,13 @@ policies (``load_policy``, TorchScript ``export``).
     venv = seac.vector("Foraging-10x10-3p-3f-v3", num_envs=64, seed=0)
     obs, rewards, terminated, truncated, info = venv.step(actions)  # [env, agent] ints
 
+Worlds with available-action masks (SMAClite) give them as bool arrays,
+True = available: ``Env.action_mask()`` ``[agent, n]``, ``VectorEnv.action_mask``
+``[env, agent, n]`` (and ``final_action_mask`` beside the ended episodes'),
+``None`` for the worlds where every action is always available; stepping an
+unavailable action raises. ``Policy.act(obs, mask=...)`` acts among the
+available actions.
+
 Errors of the project (an unknown id or parameter, a bad state, an action out
 of range, a checkpoint that does not fit) raise ``ValueError`` with the same
 one-line message the command line prints after ``seac: error:``; a wrong
@@ -85,6 +92,11 @@ class Env:
 
     def _obs(self):
         return tuple(self._core.obs())
+
+    def action_mask(self):
+        """The available actions of the current state, bool ``[agent, n]`` (True = available; a new
+        array), or None for a world without action masks."""
+        return self._core.action_mask()
 
     def reset(self, seed=None, options=None):
         self._core.reset(seed)
@@ -201,6 +213,13 @@ class VectorEnv:
     ``[env, agent, dims]`` float actions (used without a copy when
     C-contiguous float32; outside the Box they are clipped, NaN raises), and
     releases the GIL while the copies step.
+
+    In a world with available-action masks, ``action_mask`` is a bool view
+    ``[env, agent, n]`` (True = available) of the masks for ``obs`` (after an
+    automatic reset, the new episode's) and ``final_action_mask`` the last
+    masks of the episodes that ended in the last step (beside their final
+    observations); both are ``None`` for worlds without masks.
+    ``sample_actions`` then draws uniformly among the available actions.
     """
 
     def __init__(self, env_id, num_envs=1, seed=0, time_limit=None, **params):
@@ -217,6 +236,8 @@ class VectorEnv:
         self.rewards = self._core.rewards_view()
         self.terminated = self._core.terminated_view()
         self.truncated = self._core.truncated_view()
+        self.action_mask = self._core.action_mask_view()
+        self.final_action_mask = self._core.final_action_mask_view()
         self._seed = seed
         self._rng = np.random.default_rng(seed)
         self._core.reset(seed)
@@ -246,6 +267,11 @@ class VectorEnv:
             sp = self.single_action_space
             return self._rng.uniform(sp.low, sp.high, size=(self.num_envs, self.num_agents) + sp.shape).astype(
                 np.float32)
+        if self.action_mask is not None:
+            # uniform among each agent's available actions: the k-th available one, k uniform below their count
+            counts = self.action_mask.sum(axis=-1)
+            k = np.minimum((self._rng.random(counts.shape) * counts).astype(np.int64), counts - 1)
+            return np.argmax(np.cumsum(self.action_mask, axis=-1) > k[..., None], axis=-1).astype(np.int32)
         shape = (self.num_envs, self.num_agents) + ((len(self._nvec),) if len(self._nvec) > 1 else ())
         high = self._nvec if len(self._nvec) > 1 else int(self._nvec[0])
         return self._rng.integers(0, high, size=shape, dtype=np.int32)
@@ -271,6 +297,14 @@ class Policy:
     sampled (default) or greedy. Sampling draws from the evaluation generator
     that ``seed(s)`` sets, as ``seac eval --seed s`` does: with the same seed
     and observations the actions are the same as ``seac eval``'s.
+
+    ``act(obs, mask=m)`` acts among the available actions of a world with
+    action masks: ``m`` bool (or 0/1) ``[agent, n]`` or ``[n, agent, n_actions]``,
+    as ``Env.action_mask()`` / ``VectorEnv.action_mask`` give them; sampling is
+    from the policy renormalised over the available actions and greedy takes
+    the best available one, as ``seac eval`` acts there. ``action_masks`` says
+    whether the policy was trained with masks (then give the mask whenever it
+    acts in that world). ``forward`` returns the raw logits.
     """
 
     def __init__(self, path, best=False):
@@ -280,6 +314,7 @@ class Policy:
         self.num_actions = self._core.num_actions
         self.action_dim = self._core.action_dim
         self.continuous = self.action_dim > 0
+        self.action_masks = self._core.action_masks
         self.checkpoint = self._core.checkpoint
         self.timesteps = self._core.timesteps
         self.config = json.loads(self._core.config)
@@ -287,11 +322,11 @@ class Policy:
     def seed(self, seed):
         self._core.seed(int(seed))
 
-    def act(self, obs, greedy=False):
+    def act(self, obs, greedy=False, mask=None):
         obs = np.asarray(obs)
         if obs.ndim == 2:
-            return self._core.act(obs[None], greedy)[0]
-        return self._core.act(obs, greedy)
+            return self._core.act(obs[None], greedy, None if mask is None else np.asarray(mask)[None])[0]
+        return self._core.act(obs, greedy, mask)
 
     def forward(self, obs):
         """(logits ``[n, agent, actions]`` or, continuous, Gaussian means ``[n, agent, action_dim]``,

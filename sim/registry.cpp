@@ -10,6 +10,7 @@
 #include "sim/json_int.h"
 #include "sim/grid/rware.h"
 #include "sim/mpe/families.h"
+#include "sim/smaclite/families.h"
 #include "sim/physics/families.h"
 
 namespace seac::sim {
@@ -190,6 +191,7 @@ std::vector<EnvFamily> build_families() {
       rware_candidates});
   for (auto& e : physics_env_families()) f.push_back(std::move(e));  // MuJoCo worlds
   for (auto& e : mpe_env_families()) f.push_back(std::move(e));      // MPE particle worlds
+  for (auto& e : smaclite_env_families()) f.push_back(std::move(e));  // SMAClite battles
   return f;
 }
 

@@ -12,22 +12,38 @@ namespace seac::agents {
 
 // Throws std::runtime_error (prefixed by `what`) unless each of `rows` rows
 // of `n` bytes is 0 / 1 with at least one 1. `agents` names the row: row r
-// is env r / agents, agent r % agents.
-inline void check_mask_rows(const std::uint8_t* mask, long rows, int n, int agents, const std::string& what) {
-  for (long r = 0; r < rows; ++r) {
-    const std::uint8_t* m = mask + r * n;
+// is env (first_row + r) / agents, agent r % agents. Allocates nothing
+// unless it throws.
+inline void check_mask_rows(const std::uint8_t* mask, long rows, int n, int agents, const char* what,
+                            long first_row = 0) {
+  for (long r = first_row; r < first_row + rows; ++r) {
+    const std::uint8_t* m = mask + (r - first_row) * n;
     int available = 0;
     for (int j = 0; j < n; ++j) {
       if (m[j] > 1)
-        throw std::runtime_error(what + ": action mask byte " + std::to_string(m[j]) + " of env " +
+        throw std::runtime_error(std::string(what) + ": action mask byte " + std::to_string(m[j]) + " of env " +
                                  std::to_string(r / agents) + ", agent " + std::to_string(r % agents) +
                                  " is not 0 or 1");
       available += m[j];
     }
     if (available == 0)
-      throw std::runtime_error(what + ": env " + std::to_string(r / agents) + ", agent " +
+      throw std::runtime_error(std::string(what) + ": env " + std::to_string(r / agents) + ", agent " +
                                std::to_string(r % agents) + " has no available action (an all-zero action mask)");
   }
+}
+
+// Whether each of `rows` rows of `n` bytes is 0 / 1 with at least one 1
+// (for stored masks read back from a file).
+inline bool valid_mask_rows(const std::uint8_t* mask, long rows, int n) {
+  for (long r = 0; r < rows; ++r) {
+    int available = 0;
+    for (int j = 0; j < n; ++j) {
+      if (mask[r * n + j] > 1) return false;
+      available += mask[r * n + j];
+    }
+    if (available == 0) return false;
+  }
+  return true;
 }
 
 // The number of available actions of a row (n for nullptr).

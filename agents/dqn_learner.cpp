@@ -208,7 +208,8 @@ class DqnLearner final : public Learner {
           if (!final_mask)
             throw std::runtime_error("learner observe(): " + algo_name(hp_.algo) +
                                      " with action masks needs the final masks of ended episodes (final_mask)");
-          check_mask_rows(final_mask + static_cast<long>(e) * N_ * A_, N_, A_, N_, "learner observe() final_mask");
+          check_mask_rows(final_mask + static_cast<long>(e) * N_ * A_, N_, A_, N_, "learner observe() final_mask",
+                          static_cast<long>(e) * N_);
         }
     }
     for (int e = 0; e < E_; ++e) {
@@ -422,6 +423,8 @@ class DqnLearner final : public Learner {
       cur_mask = r.vec<std::uint8_t>(cur_mask_.size(), "action masks");
       for (std::uint8_t x : cur_mask)
         if (x > 1) r.fail("stored action mask byte " + std::to_string(x) + " is not 0 or 1");
+      if (!valid_mask_rows(cur_mask.data(), static_cast<long>(E_) * N_, A_))
+        r.fail("a stored action mask has no available action");
     }
     const auto added = r.pod<std::int64_t>();
     const int size = r.pod<std::int32_t>();
@@ -450,6 +453,28 @@ class DqnLearner final : public Learner {
     if (r.remaining() != obs_bytes + 8)
       r.fail("replay observations" + std::string(masked_ ? " and masks" : "") + " have " +
              std::to_string(r.remaining() - 8) + " bytes, expected " + std::to_string(obs_bytes));
+
+    if (masked_) {
+      // The replay masks, the last spans before the checksum, checked in
+      // place before anything is applied: a byte other than 0 / 1 is
+      // refused, and so is an all-zero row (a next state without an
+      // available action, whose max would be undefined).
+      const auto* p = reinterpret_cast<const std::uint8_t*>(buf.data()) + buf.size() - 8 -
+                      static_cast<std::size_t>(N_) * (8 + n * A_);
+      for (int a = 0; a < N_; ++a) {
+        p += 8;
+        for (std::size_t t = 0; t < n; ++t, p += A_) {
+          int available = 0;
+          for (int j = 0; j < A_; ++j) {
+            if (p[j] > 1) r.fail("replay next-state mask byte " + std::to_string(p[j]) + " is not 0 or 1");
+            available += p[j];
+          }
+          if (available == 0)
+            r.fail("replay transition " + std::to_string(t) + " of agent " + std::to_string(a) +
+                   " has a next state without an available action");
+        }
+      }
+    }
 
     // Everything read and checked: apply.
     backend_->set_params(online.data(), target.data());
@@ -483,13 +508,6 @@ class DqnLearner final : public Learner {
       for (int a = 0; a < N_; ++a) {
         std::uint8_t* dst = next_mask_buf_.get() + static_cast<std::size_t>(a) * cap_ * A_;
         r.span(dst, n * A_, "replay next-state masks");
-        // A bad byte is refused; an all-zero row is a next state without an
-        // available action, refused too (its max would be undefined).
-        try {
-          check_mask_rows(dst, static_cast<long>(n), A_, 1, "replay next-state mask");
-        } catch (const std::runtime_error& e) {
-          r.fail(e.what());
-        }
       }
   }
 

@@ -493,6 +493,9 @@ class LearnerImpl final : public Learner {
         if (x > 1) r.fail("stored action mask byte " + std::to_string(x) + " is not 0 or 1");
       for (std::uint8_t x : next_avail)
         if (x > 1) r.fail("stored action mask byte " + std::to_string(x) + " is not 0 or 1");
+      if (!valid_mask_rows(avail.data(), static_cast<long>(avail.size() / A_), A_) ||
+          !valid_mask_rows(next_avail.data(), static_cast<long>(next_avail.size() / A_), A_))
+        r.fail("a stored action mask has no available action");
     }
     if (!r.at_checksum()) r.fail("unexpected bytes after the rollout storage");
     for (int x : actions)

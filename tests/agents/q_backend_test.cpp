@@ -120,29 +120,42 @@ int first_argmax(const std::vector<double>& q, bool last_of_equal = false) {
   return best;
 }
 
-double max_of(const std::vector<double>& q) { return *std::max_element(q.begin(), q.end()); }
+// Over the available entries of mask `m` only (nullptr: all).
+int first_argmax(const std::vector<double>& q, const std::uint8_t* m, bool last_of_equal = false) {
+  if (!m) return first_argmax(q, last_of_equal);
+  int best = -1;
+  for (int a = 0; a < static_cast<int>(q.size()); ++a)
+    if (m[a] && (best < 0 || q[a] > q[best] || (last_of_equal && q[a] == q[best]))) best = a;
+  return best;
+}
+double max_of(const std::vector<double>& q, const std::uint8_t* m) {
+  return m ? q[first_argmax(q, m)] : *std::max_element(q.begin(), q.end());
+}
 
-// y [R] for agent i's update (agents/q_net.h), networks [net][count].
+// y [R] for agent i's update (agents/q_net.h), networks [net][count]; with
+// b.next_masks every max / argmax over the row's available actions only.
 std::vector<double> hand_targets(const QLayout& L, int nets, int i, const QBatch& b, const std::vector<float>& online,
                                  const std::vector<float>& target, bool last_of_equal = false) {
-  const int D = L.shape.obs;
+  const int D = L.shape.obs, A = L.shape.actions;
   const auto net = [&](const std::vector<float>& p, int n) { return p.data() + static_cast<long>(n) * L.count; };
   std::vector<double> y(b.rows);
   for (int r = 0; r < b.rows; ++r) {
     const float* x = b.next_obs + r * D;
+    const std::uint8_t* m = b.next_masks ? b.next_masks + r * A : nullptr;
     double boot = 0;
     switch (b.targets) {
-      case Targets::kSimple: boot = max_of(hand_forward(L, net(target, i), x).q); break;
+      case Targets::kSimple: boot = max_of(hand_forward(L, net(target, i), x).q, m); break;
       case Targets::kDouble:
-        boot = hand_forward(L, net(target, i), x).q[first_argmax(hand_forward(L, net(online, i), x).q, last_of_equal)];
+        boot = hand_forward(L, net(target, i), x)
+                   .q[first_argmax(hand_forward(L, net(online, i), x).q, m, last_of_equal)];
         break;
       case Targets::kOurDouble:
         boot = hand_forward(L, net(online, i == 0 ? 1 : 0), x)
-                   .q[first_argmax(hand_forward(L, net(online, i), x).q, last_of_equal)];
+                   .q[first_argmax(hand_forward(L, net(online, i), x).q, m, last_of_equal)];
         break;
       case Targets::kOurClipped:
         boot = std::numeric_limits<double>::infinity();
-        for (int j = 0; j < nets; ++j) boot = std::min(boot, max_of(hand_forward(L, net(online, j), x).q));
+        for (int j = 0; j < nets; ++j) boot = std::min(boot, max_of(hand_forward(L, net(online, j), x).q, m));
         break;
     }
     if (b.done_mask) boot *= 1.0 - b.dones[r];
@@ -659,5 +672,57 @@ TEST_CASE("init_q_params: PyTorch's nn.Linear bounds, uniform spread, determinis
     int quarters[4] = {0, 0, 0, 0};
     for (int k = 0; k < n; ++k) quarters[std::min(3, static_cast<int>((a[p.offset + k] / bound + 1) * 2))]++;
     for (int qn : quarters) CHECK(std::fabs(qn - n / 4.0) < 5 * std::sqrt(n * 0.25 * 0.75));
+  }
+}
+
+TEST_CASE("Q backends: with next-state masks every target's max / argmax is over the available actions",
+          "[agents][q_backend][mask]") {
+  const Targets targets = GENERATE(Targets::kSimple, Targets::kDouble, Targets::kOurDouble, Targets::kOurClipped);
+  const QShape shape{4, 8, 5};
+  const QLayout L(shape);
+  const int nets = 3, R = 12;
+  const std::vector<float> on = random_q_params(L, nets, 41);
+  const std::vector<float> tg = random_q_params(L, nets, 42);
+  const QData d(R, shape, 19);
+  // Each row's mask: the unmasked best action of the bootstrap network is
+  // unavailable, plus random others (at least one action stays available).
+  std::vector<std::uint8_t> masks(static_cast<std::size_t>(R) * shape.actions, 1);
+  std::mt19937 gen(5);
+  for (int r = 0; r < R; ++r) {
+    std::uint8_t* m = masks.data() + r * shape.actions;
+    for (int n = 0; n < nets; ++n)
+      for (const auto* p : {&tg, &on}) {
+        const auto q = hand_forward(L, p->data() + static_cast<long>(n) * L.count, d.next_obs.data() + r * shape.obs).q;
+        if (gen() % 2 == 0) m[first_argmax(q)] = 0;
+      }
+    for (int a = 0; a < shape.actions; ++a)
+      if (gen() % 5 == 0) m[a] = 0;
+    int left = 0;
+    for (int a = 0; a < shape.actions; ++a) left += m[a];
+    if (left == 0) m[gen() % shape.actions] = 1;
+  }
+  QBatch b = d.batch(targets, false, 0, R / 2, 0.7f);
+  b.next_masks = masks.data();
+  QBatch plain = b;
+  plain.next_masks = nullptr;
+  for (int i : {1, 2}) {
+    const std::vector<double> y = hand_targets(L, nets, i, b, on, tg);
+    const std::vector<double> y_plain = hand_targets(L, nets, i, plain, on, tg);
+    int changed = 0;
+    for (int r = 0; r < R; ++r) changed += std::fabs(y[static_cast<std::size_t>(r)] - y_plain[static_cast<std::size_t>(r)]) > 1e-4;
+    REQUIRE(changed > R / 3);  // the masks matter for these targets
+    const HandLoss want = hand_loss_grad(L, on.data() + static_cast<long>(i) * L.count, b, y);
+    for (int which = 0; which < 2; ++which) {
+      INFO((which ? "fast" : "torch") << " targets " << targets_name(targets) << " agent " << i);
+      auto q = make_q(which == 1, nets, shape, R);
+      q->set_params(on.data(), tg.data());
+      std::vector<float> grad(L.count);
+      const QStats st = q->loss_and_grad(i, b, grad.data());
+      CHECK_THAT(st.own_loss, WithinAbs(want.own, 1e-5 * (1 + want.own)));
+      CHECK_THAT(st.other_loss, WithinAbs(want.other, 1e-5 * (1 + want.other)));
+      double max_g = 0;
+      for (double g : want.grad) max_g = std::max(max_g, std::fabs(g));
+      for (int k = 0; k < L.count; ++k) CHECK_THAT(grad[k], WithinAbs(want.grad[k], 1e-5 * (1 + max_g)));
+    }
   }
 }

@@ -105,3 +105,55 @@ def test_continuous_policy_acts_as_seac_eval(tmp_path):
     assert np.mean(totals) == pytest.approx(want["mean"], abs=1e-6)
     means, _ = policy.forward(venv.obs[:1])
     np.testing.assert_array_equal(policy.act(venv.obs[0], greedy=True), means[0])
+
+
+def test_policy_acts_among_the_available_actions_of_a_mask(run_dir):
+    # Any discrete policy acts with a mask (a world with action masks gives
+    # one per state): sampled and greedy actions are available ones, greedy
+    # the best available logit; LBF itself has no masks.
+    policy = seac.load_policy(run_dir)
+    assert policy.action_masks is False
+    venv = policy.make_vector(64, seed=2)
+    assert venv.action_mask is None and venv.final_action_mask is None
+    rng = np.random.default_rng(3)
+    mask = rng.random((64, 2, policy.num_actions)) < 0.5
+    mask[..., 0] = True
+    logits, _ = policy.forward(venv.obs)
+    greedy = policy.act(venv.obs, greedy=True, mask=mask)
+    np.testing.assert_array_equal(greedy, np.where(mask, logits, -np.inf).argmax(axis=2))
+    policy.seed(1)
+    for _ in range(20):
+        sampled = policy.act(venv.obs, mask=mask)
+        assert mask[np.arange(64)[:, None], np.arange(2)[None, :], sampled].all()
+    single = policy.act(venv.obs[0], greedy=True, mask=mask[0].astype(np.uint8))
+    np.testing.assert_array_equal(single, greedy[0])
+    with pytest.raises(ValueError, match="mask: shape"):
+        policy.act(venv.obs, mask=mask[:, :, :2])
+    bad = mask.copy()
+    bad[5, 1] = False
+    with pytest.raises(ValueError, match="env 5, agent 1 has no available action"):
+        policy.act(venv.obs, mask=bad)
+
+
+def test_torchscript_export_takes_the_action_mask_as_an_input(run_dir, tmp_path):
+    torch = pytest.importorskip("torch")
+    out = tmp_path / "masked.pt"
+    seac.export(run_dir, out)
+    module = torch.jit.load(str(out))
+    assert module.action_masks is False
+    policy = seac.load_policy(run_dir)
+    obs = policy.make_vector(3, seed=4).obs.copy()
+    mask = np.ones((3, 2, policy.num_actions), dtype=bool)
+    mask[:, :, 1] = False
+    mask[0, 0, 3] = False
+    logits, _ = module(torch.from_numpy(obs))
+    masked, _ = module(torch.from_numpy(obs), torch.from_numpy(mask))
+    masked = masked.detach().numpy()
+    assert np.isneginf(masked[~mask]).all()
+    np.testing.assert_array_equal(masked[mask], logits.detach().numpy()[mask])
+    a_masked, _ = module.agent_forward(0, torch.from_numpy(obs[:, 0]), torch.from_numpy(mask[:, 0].astype(np.uint8)))
+    np.testing.assert_array_equal(a_masked.detach().numpy(), masked[:, 0])
+    # argmax of the masked head is the policy's greedy masked action
+    np.testing.assert_array_equal(masked.argmax(axis=2), policy.act(obs, greedy=True, mask=mask))
+    with pytest.raises(Exception, match="shape"):
+        module(torch.from_numpy(obs), torch.from_numpy(mask[:, :, :2]))

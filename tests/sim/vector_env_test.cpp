@@ -1,5 +1,6 @@
 // VectorEnv: seeding seed + rank, automatic reset, the time-limit wrapper's
-// truncation semantics, episode statistics and checkpoint round trip.
+// truncation semantics, episode statistics, checkpoint round trip, and the
+// action masks of worlds that have them.
 #include <catch2/catch.hpp>
 
 #include <memory>
@@ -66,6 +67,77 @@ class CounterEnv final : public Env {
   int step_ = 0;
   float value_ = 0;
 };
+
+// The counter with action masks that change with the state: 4 actions;
+// in a state (step, value) agent i may take action j when
+// (step + value + i + j) % 3 != 0, and always action 0 (so every row has
+// one). Its end comes after `length` steps.
+class MaskedCounterEnv final : public Env {
+ public:
+  explicit MaskedCounterEnv(int length, bool masks = true) : length_(length) {
+    init_buffers(2, BoxSpace{{0, 0}, {1000, 1e9f}}, ActionSpace{{4}, {}, {}});
+    if (masks) enable_action_mask();
+  }
+  std::string family() const override { return "masked-counter"; }
+  void seed(std::uint64_t s) override { rng_.reseed(s); }
+  using Env::reset;
+  void reset() override {
+    step_ = 0;
+    value_ = static_cast<int>(rng_.below(1000));
+    set_done(false);
+    write_observations();
+  }
+  void step_discrete(const int* actions) override {
+    ++step_;
+    for (int i = 0; i < 2; ++i) rewards_mut()[i] = static_cast<float>(actions[i]);
+    set_done(step_ >= length_);
+    write_observations();
+  }
+  nlohmann::json state() const override { return {{"env", "masked-counter"}, {"step", step_}, {"value", value_}}; }
+  void set_state(const nlohmann::json& s) override {
+    step_ = s.at("step").get<int>();
+    value_ = s.at("value").get<int>();
+    write_observations();
+  }
+  // Observations and masks (the masks are recomputed from the state).
+  void write_observations() override {
+    for (int i = 0; i < 2; ++i) {
+      obs_mut(i)[0] = static_cast<float>(step_);
+      obs_mut(i)[1] = static_cast<float>(value_);
+      if (!action_mask()) continue;
+      for (int j = 0; j < 4; ++j) action_mask_mut(i)[j] = j == 0 || (step_ + value_ + i + j) % 3 != 0 ? 1 : 0;
+    }
+  }
+  static std::uint8_t expected(int step, int value, int i, int j) {
+    return j == 0 || (step + value + i + j) % 3 != 0 ? 1 : 0;
+  }
+
+ private:
+  int length_;
+  int step_ = 0;
+  int value_ = 0;
+};
+
+std::unique_ptr<VectorEnv> make_masked(int n, int length, int limit) {
+  std::vector<std::unique_ptr<Env>> envs;
+  for (int i = 0; i < n; ++i) envs.push_back(std::make_unique<MaskedCounterEnv>(length));
+  return std::make_unique<VectorEnv>(std::move(envs), limit);
+}
+
+// Every copy's mask slot (only the ended copies' with `ended_only`) equals
+// what its observation's state gives.
+void check_masks_match_obs(const VectorEnv& v, const std::uint8_t* masks, const float* obs, bool ended_only = false) {
+  for (int e = 0; e < v.num_envs(); ++e)
+    for (int i = 0; i < 2; ++i) {
+      if (ended_only && !v.ended()[e]) continue;
+      const int step = static_cast<int>(obs[(e * 2 + i) * 2]);
+      const int value = static_cast<int>(obs[(e * 2 + i) * 2 + 1]);
+      for (int j = 0; j < 4; ++j) {
+        INFO("env " << e << " agent " << i << " action " << j);
+        REQUIRE(masks[(e * 2 + i) * 4 + j] == MaskedCounterEnv::expected(step, value, i, j));
+      }
+    }
+}
 
 std::unique_ptr<VectorEnv> make(int n, int length, int limit, bool box = false) {
   std::vector<std::unique_ptr<Env>> envs;
@@ -233,4 +305,91 @@ TEST_CASE("vector env checkpoints with out-of-range numbers are refused", "[vect
   j["time_limit"] = 1e40;
   CHECK_THROWS_WITH(v.load(j), Catch::Contains("time limit"));
   CHECK_NOTHROW(v.load(good));
+}
+
+TEST_CASE("worlds without masks have none", "[vector_env][mask]") {
+  auto v = make(2, 5, 0);
+  v->reset(1);
+  CHECK(v->action_mask() == nullptr);
+  CHECK(v->final_action_mask() == nullptr);
+  CHECK_FALSE(v->has_action_masks());
+}
+
+TEST_CASE("masks: [env][agent][n] for the observation to act on, the new episode's after a reset", "[vector_env][mask]") {
+  auto v = make_masked(3, 4, 0);
+  v->reset(11);
+  REQUIRE(v->has_action_masks());
+  REQUIRE(v->action_mask() != nullptr);
+  check_masks_match_obs(*v, v->action_mask(), v->obs());
+  for (int e = 0; e < 3; ++e)
+    for (int k = 0; k < 2 * 4; ++k) CHECK(v->action_mask()[e * 8 + k] == v->env(e).action_mask()[k]);
+  bool saw_unavailable = false;
+  int ends = 0;
+  for (int t = 0; t < 11; ++t) {
+    int actions[3 * 2];
+    for (int e = 0; e < 3; ++e)
+      for (int i = 0; i < 2; ++i) {
+        // the last available action of each row (they vary with the state)
+        int a = 0;
+        for (int j = 0; j < 4; ++j)
+          if (v->action_mask()[(e * 2 + i) * 4 + j]) a = j;
+          else saw_unavailable = true;
+        actions[e * 2 + i] = a;
+      }
+    v->step(actions);
+    check_masks_match_obs(*v, v->action_mask(), v->obs());
+    for (int e = 0; e < 3; ++e)
+      if (v->ended()[e]) {
+        ++ends;
+        // The ended episode's last mask is beside its final observation; the
+        // slot to act on holds the new episode's first (step 0).
+        CHECK(v->obs()[e * 4] == 0.0f);
+        CHECK(v->final_obs()[e * 4] == 4.0f);
+      }
+    check_masks_match_obs(*v, v->final_action_mask(), v->final_obs(), /*ended_only=*/true);
+  }
+  CHECK(saw_unavailable);
+  CHECK(ends == 6);
+  // The environment refuses an unavailable action through the vector env too.
+  int bad[6] = {0, 0, 0, 0, 0, 0};
+  int e = -1, i = -1, j = -1;
+  for (int r = 0; r < 6 && e < 0; ++r)
+    for (int a = 0; a < 4; ++a)
+      if (!v->action_mask()[r * 4 + a]) {
+        e = r / 2, i = r % 2, j = a;
+        break;
+      }
+  REQUIRE(e >= 0);
+  bad[e * 2 + i] = j;
+  CHECK_THROWS_WITH(v->step(bad), Catch::Contains("unavailable"));
+}
+
+TEST_CASE("masks: a loaded vector env has the saved state's masks and continues identically", "[vector_env][mask]") {
+  auto a = make_masked(2, 7, 5);
+  a->reset(3);
+  const int actions[4] = {0, 0, 0, 0};
+  for (int t = 0; t < 4; ++t) a->step(actions);
+  const nlohmann::json saved = nlohmann::json::parse(a->save().dump());
+  auto b = make_masked(2, 7, 5);
+  b->reset(99);  // other masks than a's
+  b->load(saved);
+  for (int k = 0; k < 2 * 2 * 4; ++k) REQUIRE(a->action_mask()[k] == b->action_mask()[k]);
+  for (int t = 0; t < 20; ++t) {
+    a->step(actions);
+    b->step(actions);
+    for (int k = 0; k < 2 * 2 * 2; ++k) REQUIRE(a->obs()[k] == b->obs()[k]);
+    for (int k = 0; k < 2 * 2 * 4; ++k) REQUIRE(a->action_mask()[k] == b->action_mask()[k]);
+    for (int k = 0; k < 2; ++k) {
+      REQUIRE(a->ended()[k] == b->ended()[k]);
+      if (a->ended()[k])
+        for (int m = 0; m < 2 * 4; ++m) REQUIRE(a->final_action_mask()[k * 8 + m] == b->final_action_mask()[k * 8 + m]);
+    }
+  }
+}
+
+TEST_CASE("masks: copies with and without masks do not mix", "[vector_env][mask]") {
+  std::vector<std::unique_ptr<Env>> envs;
+  envs.push_back(std::make_unique<MaskedCounterEnv>(3));
+  envs.push_back(std::make_unique<MaskedCounterEnv>(3, /*masks=*/false));
+  CHECK_THROWS_WITH(VectorEnv(std::move(envs), 0), Catch::Contains("action masks in some copies but not in others"));
 }

@@ -1,5 +1,6 @@
 // TorchScript export (agents/torchscript.*): the exported module computes
-// what the learner computes, for Categorical and diagonal-Gaussian policies.
+// what the learner computes, for Categorical and diagonal-Gaussian policies,
+// and takes an action mask as an input.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "agents/torchscript.h"
 
 using namespace seac::agents;
+using Catch::Matchers::Contains;
 using Catch::Matchers::WithinAbs;
 
 TEST_CASE("torchscript: export matches the learner (discrete and continuous)", "[agents][torchscript]") {
@@ -83,4 +85,50 @@ TEST_CASE("torchscript: export matches the learner (discrete and continuous)", "
     for (int i = 0; i < N * H; ++i) CHECK(t.data_ptr<float>()[i] == ls[i]);
     CHECK(ls[0] != 0.f);
   }
+}
+
+TEST_CASE("torchscript: the action mask is an input that sets unavailable logits to -inf", "[agents][torchscript][mask]") {
+  const int N = 2, D = 4, E = 2, A = 5;
+  Hyperparams hp;
+  hp.num_processes = E;
+  hp.num_steps = 2;
+  hp.hidden = 8;
+  LearnerShape shape{N, D, A, E};
+  shape.action_masks = true;
+  auto l = Learner::create(hp, shape, 9);
+  const std::string path = "/tmp/seac_torchscript_mask_test_" + std::to_string(::getpid()) + ".pt";
+  export_torchscript(*l, path);
+  torch::jit::Module m = torch::jit::load(path);
+  std::remove(path.c_str());
+  CHECK(m.attr("action_masks").toBool());
+
+  const int n = 3;
+  std::vector<float> x(n * N * D);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = std::cos(0.9f * static_cast<float>(i));
+  std::vector<std::uint8_t> mask(n * N * A);
+  for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = (i % 3 != 1) ? 1 : 0;
+  std::vector<float> head(n * N * A), values(n * N);
+  l->forward_eval(x.data(), n, head.data(), values.data());
+  std::vector<int> greedy(n * N);
+  l->act_eval(x.data(), n, greedy.data(), true, mask.data());
+  torch::NoGradGuard guard;
+  const torch::Tensor in = torch::from_blob(x.data(), {n, N, D}, torch::kFloat32).clone();
+  const torch::Tensor mk = torch::from_blob(mask.data(), {n, N, A}, torch::kUInt8).clone();
+  const torch::Tensor h = m.forward({in, mk}).toTuple()->elements()[0].toTensor().contiguous();
+  for (int i = 0; i < n * N * A; ++i) {
+    if (mask[i])
+      CHECK_THAT(h.data_ptr<float>()[i], WithinAbs(head[i], 1e-5));
+    else
+      CHECK(std::isinf(h.data_ptr<float>()[i]));
+  }
+  // Its argmax is the learner's greedy masked action; a bool mask works too.
+  const torch::Tensor best = h.argmax(2).contiguous();
+  for (int i = 0; i < n * N; ++i) CHECK(best.data_ptr<std::int64_t>()[i] == greedy[i]);
+  const torch::Tensor hb = m.get_method("actor")({in, mk.to(torch::kBool)}).toTensor();
+  CHECK(torch::equal(hb, h));
+  // Without a mask the head is the raw logits.
+  const torch::Tensor raw = m.forward({in}).toTuple()->elements()[0].toTensor().contiguous();
+  for (int i = 0; i < n * N * A; ++i) CHECK_THAT(raw.data_ptr<float>()[i], WithinAbs(head[i], 1e-5));
+  // A mask of another shape is refused.
+  CHECK_THROWS_WITH(m.forward({in, mk.narrow(2, 0, 2)}), Contains("shape"));
 }

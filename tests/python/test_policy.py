@@ -157,3 +157,18 @@ def test_torchscript_export_takes_the_action_mask_as_an_input(run_dir, tmp_path)
     np.testing.assert_array_equal(masked.argmax(axis=2), policy.act(obs, greedy=True, mask=mask))
     with pytest.raises(Exception, match="shape"):
         module(torch.from_numpy(obs), torch.from_numpy(mask[:, :, :2]))
+
+
+@pytest.mark.skipif("smaclite-3m-v0" not in seac.env_ids(), reason="no SMAClite world in this build")
+def test_a_policy_trained_with_masks_acts_with_them(tmp_path):
+    run = seac.train(tmp_path / "sm", env="smaclite-3m-v0", steps=1000, seed=2,
+                     sets={"eval_interval": 1000, "eval_episodes": 1})
+    policy = seac.load_policy(run)
+    assert policy.action_masks is True
+    venv = policy.make_vector(4, seed=3)
+    rows = np.arange(4)[:, None], np.arange(policy.num_agents)[None, :]
+    for greedy in (False, True):
+        for _ in range(150):  # the world refuses an unavailable action
+            actions = policy.act(venv.obs, greedy=greedy, mask=venv.action_mask)
+            assert venv.action_mask[rows + (actions,)].all()
+            venv.step(actions)

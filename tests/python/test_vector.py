@@ -152,3 +152,39 @@ def test_continuous_worlds_take_float_actions():
     assert obs0.shape == (3, 3, 16)
     with pytest.raises(ValueError, match="shape"):
         venv.step(np.zeros((3, 3), dtype=np.float32))
+
+
+MASKED_ID = "smaclite-3m-v0"  # a world with available-action masks
+
+
+@pytest.mark.skipif(MASKED_ID not in seac.env_ids(), reason="no SMAClite world in this build")
+def test_masked_worlds_expose_masks_and_sample_among_available_actions():
+    venv = seac.vector(MASKED_ID, num_envs=3, seed=1)
+    n = venv.single_action_space.n
+    assert venv.action_mask.shape == (3, venv.num_agents, n) and venv.action_mask.dtype == np.bool_
+    assert venv.final_action_mask.shape == venv.action_mask.shape
+    mask_view = venv.action_mask
+    env = seac.make(MASKED_ID)
+    env.reset(seed=1)
+    np.testing.assert_array_equal(env.action_mask(), venv.action_mask[0])  # copy 0 is seeded seed + 0
+    rows = np.arange(3)[:, None], np.arange(venv.num_agents)[None, :]
+    ends = 0
+    for _ in range(400):
+        actions = venv.sample_actions()
+        assert venv.action_mask[rows + (actions,)].all()
+        _, _, terminated, truncated, _ = venv.step(actions)
+        ends += int((terminated | truncated).sum())
+        assert venv.action_mask is mask_view  # a view, updated in place
+    assert ends > 0
+    # Stepping an unavailable action raises with the world's message.
+    unavailable = np.argwhere(~venv.action_mask[0, 0])
+    if len(unavailable):
+        actions = venv.sample_actions()
+        actions[0, 0] = unavailable[0, 0]
+        with pytest.raises(ValueError, match="unavailable"):
+            venv.step(actions)
+
+
+def test_worlds_without_masks_have_none():
+    assert seac.vector("Foraging-8x8-2p-1f-v3", num_envs=2).action_mask is None
+    assert seac.make("rware-tiny-2ag-v2").action_mask() is None

@@ -25,7 +25,16 @@
 
 namespace seac::sim::smaclite {
 
-inline double round32(double v) { return static_cast<double>(static_cast<float>(v)); }
+// The float32 nearest v, as a double. The empty asm keeps the float in a
+// register as it is: GCC 12's SLP vectoriser otherwise turned a pair of
+// these double -> float -> double round trips into nothing at -O2.
+inline double round32(double v) {
+  float f = static_cast<float>(v);
+#if defined(__GNUC__)
+  asm("" : "+x"(f));
+#endif
+  return static_cast<double>(f);
+}
 
 // Python's `x ** 2` on a float (and numpy's on a float64 scalar): libm's
 // pow(x, 2.0), which glibc rounds to within 0.54 ulp, so it is x * x when

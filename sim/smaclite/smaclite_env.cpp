@@ -127,6 +127,7 @@ json SmacliteEnv::state() const {
         {"type", world_.type_of(u).key},
         {"faction", u.faction == Faction::kAlly ? "ALLY" : "ENEMY"},
         {"id_in_faction", u.id_in_faction},
+        {"alive", u.alive},
         {"pos", {u.pos.x, u.pos.y}},
         {"velocity", {u.velocity.x, u.velocity.y}},
         {"velocity_dtype", u.velocity.f32 ? "float32" : "float64"},
@@ -216,7 +217,7 @@ void SmacliteEnv::set_state(const json& s) {
     const std::string at = ctx + ": units[" + std::to_string(i) + "]";
     if (!u.is_object()) throw Error(at + " must be an object");
     for (auto it = u.begin(); it != u.end(); ++it) {
-      static const char* known[] = {"id", "type", "faction", "id_in_faction", "pos", "velocity", "velocity_dtype",
+      static const char* known[] = {"id", "type", "faction", "id_in_faction", "alive", "pos", "velocity", "velocity_dtype",
                                     "hp", "shield", "energy", "cooldown", "shield_cooldown", "healing_available", "target"};
       if (std::none_of(std::begin(known), std::end(known), [&](const char* k) { return it.key() == k; }))
         throw Error(at + ": unknown field \"" + it.key() + "\"");
@@ -230,6 +231,8 @@ void SmacliteEnv::set_state(const json& s) {
     if (u.value("faction", json()) != json(fac)) throw Error(at + ".faction must be " + std::string(fac) + " (the map's)");
     if (u.value("id_in_faction", json(-1)) != json(p.id_in_faction))
       throw Error(at + ".id_in_faction must be " + std::to_string(p.id_in_faction) + " (the map's)");
+    if (!u.contains("alive") || !u.at("alive").is_boolean()) throw Error(at + ".alive must be true or false");
+    p.alive = u.at("alive").get<bool>();
     p.pos = pair(u, "pos", i, true);
     const std::string dtype = u.value("velocity_dtype", std::string());
     if (dtype != "float32" && dtype != "float64")
@@ -247,6 +250,7 @@ void SmacliteEnv::set_state(const json& s) {
     p.cooldown = bounded("cooldown", t.cooldown);
     p.shield_cooldown = bounded("shield_cooldown", 10);
     p.healing_available = bounded("healing_available", 1e9);
+    if (p.alive && p.hp == 0) throw Error(at + ": a living unit (alive true) with hp 0");
     const json& target = u.contains("target") ? u.at("target") : json();
     if (!u.contains("target")) throw Error(at + ".target missing (null for none)");
     if (target.is_null()) {

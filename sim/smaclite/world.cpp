@@ -282,15 +282,15 @@ void World::rebuild_after_load() {
   alive_agents_.clear();
   alive_enemies_.clear();
   for (int id : agent_ids_)
-    if (units_[static_cast<std::size_t>(id)].hp != 0) alive_agents_.push_back(id);
+    if (units_[static_cast<std::size_t>(id)].alive) alive_agents_.push_back(id);
   for (int id : enemy_ids_)
-    if (units_[static_cast<std::size_t>(id)].hp != 0) alive_enemies_.push_back(id);
+    if (units_[static_cast<std::size_t>(id)].alive) alive_enemies_.push_back(id);
   for (const auto& u : units_)
-    if (u.hp != 0) alive_all_.push_back(u.id);
+    if (u.alive) alive_all_.push_back(u.id);
   // __enemy_attack: every living enemy attack-moves to the attack point.
   for (int id : enemy_ids_) {
     Unit& e = units_[static_cast<std::size_t>(id)];
-    if (e.hp == 0) continue;
+    if (!e.alive) continue;
     e.command.kind = CommandKind::kAttackMove;
     e.command.pos = vec64(map_.attack_x, map_.attack_y);
   }
@@ -315,7 +315,7 @@ double World::step(const int* actions) {
     const int a = actions[i];
     Unit& u = units_[static_cast<std::size_t>(agent_ids_[static_cast<std::size_t>(i)])];
     if (a < 0 || a >= n_actions_) throw Error("smaclite: action " + std::to_string(a) + " of agent " + std::to_string(i) + " is outside 0.." + std::to_string(n_actions_ - 1));
-    if (u.hp == 0) {
+    if (!u.alive) {
       if (a != 0) throw Error("smaclite: agent " + std::to_string(i) + " is dead; its only action is 0, got " + std::to_string(a));
       continue;
     }
@@ -324,7 +324,7 @@ double World::step(const int* actions) {
   }
   for (int i = 0; i < n_agents(); ++i) {
     Unit& u = units_[static_cast<std::size_t>(agent_ids_[static_cast<std::size_t>(i)])];
-    if (u.hp != 0) u.command = command_for(u, actions[i]);
+    if (u.alive) u.command = command_for(u, actions[i]);
   }
   double reward = 0;
   for (int t = 0; t < kStepMul; ++t) reward += world_step();
@@ -408,7 +408,11 @@ double World::world_step() {
 }
 
 void World::update_deaths() {
-  auto dead = [&](int id) { return units_[static_cast<std::size_t>(id)].hp == 0; };
+  for (int id : alive_all_) {
+    Unit& u = units_[static_cast<std::size_t>(id)];
+    if (u.hp == 0) u.alive = false;
+  }
+  auto dead = [&](int id) { return !units_[static_cast<std::size_t>(id)].alive; };
   alive_agents_.erase(std::remove_if(alive_agents_.begin(), alive_agents_.end(), dead), alive_agents_.end());
   alive_enemies_.erase(std::remove_if(alive_enemies_.begin(), alive_enemies_.end(), dead), alive_enemies_.end());
   alive_all_.erase(std::remove_if(alive_all_.begin(), alive_all_.end(), dead), alive_all_.end());
@@ -729,7 +733,7 @@ void World::avail_actions(std::uint8_t* out) const {
   for (int i = 0; i < n_agents(); ++i) {
     std::uint8_t* row = out + static_cast<std::size_t>(i) * n_actions_;
     const Unit& u = units_[static_cast<std::size_t>(agent_ids_[static_cast<std::size_t>(i)])];
-    if (u.hp == 0) {
+    if (!u.alive) {
       std::fill(row, row + n_actions_, 0);
       row[0] = 1;
     } else {
@@ -792,7 +796,7 @@ void World::obs(float* out) {
   for (int i = 0; i < n_agents(); ++i) {
     const Unit& u = units_[static_cast<std::size_t>(agent_ids_[static_cast<std::size_t>(i)])];
     float* o = out + static_cast<std::size_t>(i) * obs_size_;
-    if (u.hp == 0) {
+    if (!u.alive) {
       std::fill(o, o + obs_size_, 0.0f);
       continue;
     }

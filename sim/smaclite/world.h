@@ -54,6 +54,10 @@ struct Unit {
   Command command;
   int target = -1, prev_target = -1;
   bool attacking = false, hit = false;
+  // In upstream's dicts of living units. A unit leaves them at the end of the
+  // tick in which its hp is 0; a medivac that heals it later in that tick
+  // leaves it outside with hp > 0 (upstream's behaviour, kept).
+  bool alive = true;
   // (unit id, distance), as the attack-move script collects them per tick.
   std::vector<std::pair<int, double>> potential_targets, priority_targets;
 };
@@ -134,8 +138,9 @@ class World {
   const UnitType& type_of(const Unit& u) const { return map_.types[static_cast<std::size_t>(u.type)]; }
   double max_unit_radius() const { return max_radius_; }
 
-  // After units' fields were set from a state: alive lists, commands of the
-  // enemies and the neighbour finders, as reset leaves them.
+  // After units' fields were set from a state: alive lists (from
+  // Unit::alive), commands of the enemies and the neighbour finders, as reset
+  // leaves them.
   void rebuild_after_load();
   // The units as a fresh reset places them (for set_state's checks).
   std::vector<Unit> placed_units() const;

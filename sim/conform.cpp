@@ -6,6 +6,7 @@
 
 #include "sim/json_int.h"
 #include "sim/mpe/simple_tag.h"
+#include "sim/smaclite/smaclite_env.h"
 #include "sim/registry.h"
 
 namespace seac::sim {
@@ -100,6 +101,37 @@ json mpe_case(MpeSimpleTagEnv& env, const json& actions) {
   return out;
 }
 
+// SMAClite: as the grid worlds, plus the available actions before and after
+// the step (upstream's get_avail_actions), the float64 dense reward upstream's
+// step() returns, truncated and battle_won.
+json smaclite_case(SmacliteEnv& env, const json& actions_json) {
+  const std::vector<int> actions = flatten_actions(actions_json, env);
+  const auto masks = [&env] {
+    json all = json::array();
+    for (int i = 0; i < env.num_agents(); ++i) {
+      std::string s;
+      for (int k = 0; k < env.action_space().n(); ++k) s += env.action_mask(i)[k] ? '1' : '0';
+      all.push_back(s);
+    }
+    return all;
+  };
+  json out;
+  out["obs"] = observations(env);
+  out["avail"] = masks();
+  env.step(actions.data());
+  json rewards = json::array();
+  for (int i = 0; i < env.num_agents(); ++i) rewards.push_back(static_cast<double>(env.rewards()[i]));
+  out["rewards"] = std::move(rewards);
+  out["dense_reward"] = env.dense_reward();
+  out["done"] = env.done();
+  out["truncated"] = env.truncated();
+  out["battle_won"] = env.battle_won();
+  out["next_state"] = env.state();
+  out["next_obs"] = observations(env);
+  out["next_avail"] = masks();
+  return out;
+}
+
 }  // namespace
 
 json conform_case(const std::string& line) {
@@ -113,6 +145,7 @@ json conform_case(const std::string& line) {
     if (!in.contains("actions")) throw Error("missing field \"actions\"");
     std::unique_ptr<Env> env = make_env_from_state(in["state"]);
     if (auto* mpe = dynamic_cast<MpeSimpleTagEnv*>(env.get())) return mpe_case(*mpe, in["actions"]);
+    if (auto* smac = dynamic_cast<SmacliteEnv*>(env.get())) return smaclite_case(*smac, in["actions"]);
     const std::vector<int> actions = flatten_actions(in["actions"], *env);
     json out;
     out["obs"] = observations(*env);

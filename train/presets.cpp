@@ -56,6 +56,12 @@ const std::vector<Preset>& presets() {
        {"use_proper_time_limits=false"}},
       {"mj-pp-sparse", "mj-predator-prey-v1", 0, 10'000'000, "SEAC paper: Predator Prey (sparse), MuJoCo world", {},
        {"use_proper_time_limits=false"}},
+      // The paper's SMAC task: 3m with the sparse reward (+1 win, -1 loss,
+      // 0 otherwise, at the last step), here on the exact SMAClite port with
+      // SMAC's 60-step limit as a truncation (the world's own end: no
+      // wrapper). No upstream config: the paper's hyperparameters. Budget
+      // 10M timesteps (ours; the reference code has no SMAC config).
+      {"smac-3m-sparse", "smaclite-3m-v0", 0, 10'000'000, "SEAC paper: SMAC 3m (sparse), SMAClite port", {}, {}},
       // Continuous control (this project's tasks, no upstream config): the
       // paper's hyperparameters (agents/hyperparams.h) with diagonal-Gaussian
       // policies, except entropy_coef 0 (and, for predator-prey,

@@ -45,6 +45,18 @@ TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config
     CHECK(env->state()["params"]["prey"] == "trained");
     CHECK(env->num_agents() == 3);
   }
+  // SMAC 3m: SMAClite's 3m with the sparse reward and SMAC's 60-step limit,
+  // the paper's hyperparameters, masks on.
+  {
+    const Preset& c = find_preset("smac-3m-sparse");
+    CHECK(c.env_id == "smaclite-3m-v0");
+    CHECK(c.time_limit == 0);
+    CHECK(c.sets.empty());
+    auto env = seac::sim::make_env(c.env_id, c.env_args);
+    CHECK(env->state()["params"]["reward"] == "sparse");
+    CHECK(env->num_agents() == 3);
+    CHECK(env->action_mask() != nullptr);
+  }
   CHECK_THROWS_WITH(find_preset("lbf-10x10"), Catch::Contains("unknown preset 'lbf-10x10'") &&
                                                   Catch::Contains("rware-tiny-4ag"));
 }

@@ -30,7 +30,8 @@ json read_json(const std::string& path) {
   return json::parse(in);
 }
 
-bool close(double a, double b) { return std::fabs(a - b) <= 1e-9 * std::max(1.0, std::fabs(b)); }
+// Exact: float32 values as stored, float64 ones as upstream computed them.
+bool close(double a, double b) { return a == b; }
 
 // The first difference between the env and a record, "" if none.
 std::string compare(const SmacliteEnv& env, const json& rec, const json& header) {

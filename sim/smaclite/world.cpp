@@ -33,6 +33,14 @@ bool point_inside_circle(Vec point, Vec center, double radius) {
 
 int priority(CombatType c) { return c == CombatType::kDamage ? 1 : 0; }
 
+// The order upstream concatenates per-plane neighbours in: its ALL_PLANES is
+// set(Plane), iterated in the order of the names' string hashes, which
+// Python seeds per process. The reference trajectories were made with
+// PYTHONHASHSEED=0, which gives GROUND, COLOSSUS, AIR; the order only
+// matters for exact ties in distance between units of different planes.
+constexpr int kQueryPlanes[kPlanes] = {static_cast<int>(Plane::kGround), static_cast<int>(Plane::kColossus),
+                                       static_cast<int>(Plane::kAir)};
+
 }  // namespace
 
 bool Obstacle::within_range(const Unit& u, double radius, double radius_sq) const {
@@ -68,7 +76,7 @@ void NeighbourFinder::update(const std::vector<Unit>& units, const std::vector<i
 
 void NeighbourFinder::query(const Unit& u, Plane u_plane, std::uint8_t u_targets, double r, bool same_plane_only,
                             bool targetting_mode, std::vector<std::pair<int, double>>& out) const {
-  for (int p = 0; p < kPlanes; ++p) {
+  for (int p : kQueryPlanes) {
     const auto& l = lists_[static_cast<std::size_t>(p)];
     if (l.empty()) continue;
     const bool valid = (!same_plane_only && !targetting_mode) ||
@@ -84,7 +92,7 @@ void NeighbourFinder::query(const Unit& u, Plane u_plane, std::uint8_t u_targets
 
 void NeighbourFinder::query_targeting(std::vector<Unit>& units, const MapInfo& map, const std::vector<int>& batch,
                                       const std::vector<double>& radii, bool priority) {
-  for (int p = 0; p < kPlanes; ++p) {
+  for (int p : kQueryPlanes) {
     const auto& l = lists_[static_cast<std::size_t>(p)];
     if (l.empty()) continue;
     std::size_t valid = 0, with_radius = 0;
@@ -621,13 +629,17 @@ double World::target_with(Unit& origin, Unit& target) {
       const Num ratio = diff[1] / diff[0];
       const double theta = std::atan(-1.0 / ratio.v);
       const double c = std::cos(theta), s = std::sin(theta);
-      // np.dot(x, [[c, -s], [s, c]])
+      // np.dot(x, [[c, -s], [s, c]]): plain for the target's (2,) @ (2, 2)
+      // and for a single neighbour; OpenBLAS's dgemm for two or more
+      // neighbours' (n, 2) @ (2, 2), which fuses the second product.
       auto transform = [&](Vec p) { return vec64(p.x * c + p.y * s, p.x * -s + p.y * c); };
+      auto transform_gemm = [&](Vec p) { return vec64(std::fma(p.y, s, p.x * c), std::fma(p.y, c, p.x * -s)); };
       const Vec tt_pos = transform(target.pos);
+      const bool gemm = neighbours2_.size() >= 2;
       double reward = 0;
       for (const auto& [id, d] : neighbours2_) {
         Unit& n = units_[static_cast<std::size_t>(id)];
-        const Vec tp = transform(n.pos);
+        const Vec tp = gemm ? transform_gemm(n.pos) : transform(n.pos);
         const double dx = std::max(std::fabs(-tp.x + tt_pos.x) - t.beam_width / 2, 0.0);
         const double dy = std::max(std::fabs(-tp.y + tt_pos.y) - t.beam_height / 2, 0.0);
         const double r = type_of(n).radius();

@@ -1,4 +1,5 @@
-// seac bench env: environment steps per second with uniform random actions,
+// seac bench env: environment steps per second with uniform random actions
+// (uniform among the available ones where the world has action masks),
 // automatic reset, single thread, observations written every step. For
 // MuJoCo worlds also the real-time factor: simulated over wall seconds.
 #include <chrono>
@@ -43,9 +44,18 @@ void run_bench_env(const BenchEnvOptions& o) {
   double checksum = 0.0;  // keeps the observation writes observable
   double simulated = 0.0;  // physics seconds (MuJoCo worlds)
   const bool physical = env->physics_time() >= 0.0;
+  std::vector<int> available;  // masked worlds: the available actions of one agent
+  available.reserve(static_cast<std::size_t>(space.n()));
   for (;;) {
     for (int k = 0; k < 256; ++k) {
-      for (int a = 0; a < agents; ++a)
+      for (int a = 0; a < agents; ++a) {
+        if (const std::uint8_t* mask = env->action_mask(a)) {
+          available.clear();
+          for (int i = 0; i < space.n(); ++i)
+            if (mask[i]) available.push_back(i);
+          actions.ints()[a] = available[static_cast<std::size_t>(action_rng.below(available.size()))];
+          continue;
+        }
         for (int d = 0; d < dims; ++d) {
           const auto c = static_cast<std::size_t>(d);
           if (actions.is_float())  // uniform in the Box
@@ -55,6 +65,7 @@ void run_bench_env(const BenchEnvOptions& o) {
             actions.ints()[a * dims + d] =
                 static_cast<int>(action_rng.below(static_cast<std::uint64_t>(space.nvec[c])));
         }
+      }
       const double before = env->physics_time();
       env->step(actions);
       if (physical) simulated += env->physics_time() - before;

@@ -1044,16 +1044,17 @@ Vec World::compute_new_velocity(const Unit& u, const std::vector<std::pair<int, 
   }
 
   Vec result;
-  const std::size_t ok = lp2(lines_, max_velocity, u.pref_velocity, false, result);
-  if (ok < lines_.size()) result = lp3(num_obstacle_lines, ok, max_velocity, result);
+  const double max_velocity_sq = pow2(max_velocity);
+  const std::size_t ok = lp2(lines_, max_velocity, max_velocity_sq, u.pref_velocity, false, result);
+  if (ok < lines_.size()) result = lp3(num_obstacle_lines, ok, max_velocity, max_velocity_sq, result);
   return result;
 }
 
-bool World::lp1(const std::vector<Line>& lines, std::size_t line_no, double max_velocity, Vec pref,
+bool World::lp1(const std::vector<Line>& lines, std::size_t line_no, double max_velocity_sq, Vec pref,
                 bool optimize_direction, Vec& result) const {
   const Line& line = lines[line_no];
   const Num dot_product = inner(line.point, line.direction);
-  const Num discriminant = sq(dot_product) + f64(pow2(max_velocity)) - inner(line.point, line.point);
+  const Num discriminant = sq(dot_product) + f64(max_velocity_sq) - inner(line.point, line.point);
   if (discriminant.v < 0) return false;
   const Num sqrt_discriminant = sqrt(discriminant);
   Num t_left = -dot_product - sqrt_discriminant;
@@ -1083,21 +1084,22 @@ bool World::lp1(const std::vector<Line>& lines, std::size_t line_no, double max_
   return true;
 }
 
-std::size_t World::lp2(const std::vector<Line>& lines, double max_velocity, Vec pref, bool optimize_direction,
-                       Vec& result) const {
+std::size_t World::lp2(const std::vector<Line>& lines, double max_velocity, double max_velocity_sq, Vec pref,
+                       bool optimize_direction, Vec& result) const {
   if (optimize_direction) result = pref * f64(max_velocity);
-  else if (inner(pref, pref).v > pow2(max_velocity)) result = normalize(pref) * f64(max_velocity);
+  else if (inner(pref, pref).v > max_velocity_sq) result = normalize(pref) * f64(max_velocity);
   else result = pref;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     if (det(lines[i].direction, lines[i].point - result).v <= 0) continue;  // already outside
     Vec r;
-    if (!lp1(lines, i, max_velocity, pref, optimize_direction, r)) return i;
+    if (!lp1(lines, i, max_velocity_sq, pref, optimize_direction, r)) return i;
     result = r;
   }
   return lines.size();
 }
 
-Vec World::lp3(std::size_t num_obstacle_lines, std::size_t num_success, double max_velocity, Vec result) {
+Vec World::lp3(std::size_t num_obstacle_lines, std::size_t num_success, double max_velocity, double max_velocity_sq,
+               Vec result) {
   Num distance = f64(0.0);
   for (std::size_t i = num_success; i < lines_.size(); ++i) {
     const Line line = lines_[i];
@@ -1118,7 +1120,7 @@ Vec World::lp3(std::size_t num_obstacle_lines, std::size_t num_success, double m
     }
     const Vec tmp = result;
     const std::size_t ok =
-        lp2(lp3_lines_, max_velocity, make_vec(-line.direction[1], line.direction[0]), true, result);
+        lp2(lp3_lines_, max_velocity, max_velocity_sq, make_vec(-line.direction[1], line.direction[0]), true, result);
     if (ok < lp3_lines_.size()) result = tmp;
     distance = det(line.direction, line.point - result);
   }

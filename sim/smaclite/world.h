@@ -182,11 +182,13 @@ class World {
   // rvo2.py
   Vec compute_new_velocity(const Unit& u, const std::vector<std::pair<int, double>>& neighbours);
   void obstacle_lines(const Unit& u);
-  bool lp1(const std::vector<Line>& lines, std::size_t line_no, double max_velocity, Vec pref,
+  // `max_velocity_sq` is max_velocity ** 2 (Python's pow), computed once per unit.
+  bool lp1(const std::vector<Line>& lines, std::size_t line_no, double max_velocity_sq, Vec pref,
            bool optimize_direction, Vec& result) const;
-  std::size_t lp2(const std::vector<Line>& lines, double max_velocity, Vec pref, bool optimize_direction,
-                  Vec& result) const;
-  Vec lp3(std::size_t num_obstacle_lines, std::size_t num_success, double max_velocity, Vec result);
+  std::size_t lp2(const std::vector<Line>& lines, double max_velocity, double max_velocity_sq, Vec pref,
+                  bool optimize_direction, Vec& result) const;
+  Vec lp3(std::size_t num_obstacle_lines, std::size_t num_success, double max_velocity, double max_velocity_sq,
+          Vec result);
 
   MapInfo map_;
   int n_actions_ = 0, obs_size_ = 0, state_size_ = 0;

@@ -30,6 +30,7 @@ seac_add_fuzzer(env_state_rware env_state_fuzz.cpp seac::sim SEAC_FUZZ_FAMILY="r
 seac_add_fuzzer(env_state_mj_rware env_state_fuzz.cpp seac::sim SEAC_FUZZ_FAMILY="mj-rware")
 seac_add_fuzzer(env_state_mj_pp env_state_fuzz.cpp seac::sim SEAC_FUZZ_FAMILY="mj-predator-prey")
 seac_add_fuzzer(env_state_mpe env_state_fuzz.cpp seac::sim SEAC_FUZZ_FAMILY="mpe-simple-tag")
+seac_add_fuzzer(env_state_smaclite env_state_fuzz.cpp seac::sim SEAC_FUZZ_FAMILY="smaclite")
 seac_add_fuzzer(conform conform_fuzz.cpp seac::sim)
 seac_add_fuzzer(env_id env_id_fuzz.cpp seac::sim)
 seac_add_fuzzer(learner_load learner_load_fuzz.cpp seac::agents)

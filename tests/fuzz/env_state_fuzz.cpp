@@ -1,12 +1,13 @@
 // State JSON -> Env::set_state of one world family (SEAC_FUZZ_FAMILY, one
 // executable per family: lbf, rware, mj-rware, mj-predator-prey,
-// mpe-simple-tag).
+// mpe-simple-tag, smaclite).
 //
 // The input is a state file (shared/spec/env-state.md). Its "env" is forced to
 // the harness's family so that mutations stay inside it; "params" build the
 // environment (the registry's validation) and the rest goes to set_state. A
 // state that loads must round-trip: state() loads again and gives itself back.
-// Grid worlds then take one all-zero step.
+// Grid worlds then take one all-zero step (worlds with action masks: each
+// agent's first available action).
 #include <deque>
 #include <map>
 #include <memory>
@@ -67,7 +68,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   in["env"] = SEAC_FUZZ_FAMILY;
   // Worlds whose step is cheap also take one step from the loaded state.
   const std::string fam = SEAC_FUZZ_FAMILY;
-  const bool grid = fam == "lbf" || fam == "rware" || fam == "mpe-simple-tag";
+  const bool grid = fam == "lbf" || fam == "rware" || fam == "mpe-simple-tag" || fam == "smaclite";
   seac::sim::Env* env = nullptr;
   const bool ok = run_documented([&] {
     if (!in.contains("params")) {
@@ -85,7 +86,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     finding("state() of a loaded state does not load", s.dump(-1, ' ', false, json::error_handler_t::replace));
   if (env->state() != s) finding("state round trip changed the state", "");
   if (grid) {
-    const std::vector<int> zeros(static_cast<std::size_t>(env->num_agents() * env->action_space().dims()), 0);
+    std::vector<int> zeros(static_cast<std::size_t>(env->num_agents() * env->action_space().dims()), 0);
+    if (env->action_mask() != nullptr)
+      for (int i = 0; i < env->num_agents(); ++i) {
+        const std::uint8_t* m = env->action_mask(i);
+        for (int k = 0; k < env->action_space().n(); ++k)
+          if (m[k]) {
+            zeros[static_cast<std::size_t>(i)] = k;
+            break;
+          }
+      }
     run_documented([&] { env->step(zeros.data()); });
   }
   return 0;

@@ -42,8 +42,16 @@ std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_hand
 std::vector<int> random_actions(const seac::sim::Env& env, seac::sim::Rng& rng) {
   const auto& space = env.action_space();
   std::vector<int> a;
-  for (int i = 0; i < env.num_agents(); ++i)
+  for (int i = 0; i < env.num_agents(); ++i) {
+    if (const std::uint8_t* mask = env.action_mask(i)) {  // uniform among the available actions
+      std::vector<int> avail;
+      for (int k = 0; k < space.n(); ++k)
+        if (mask[k]) avail.push_back(k);
+      a.push_back(avail[static_cast<std::size_t>(rng.next() % avail.size())]);
+      continue;
+    }
     for (int n : space.nvec) a.push_back(static_cast<int>(rng.next() % static_cast<std::uint64_t>(n)));
+  }
   return a;
 }
 

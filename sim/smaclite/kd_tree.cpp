@@ -1,5 +1,7 @@
 #include "sim/smaclite/kd_tree.h"
 
+#include "sim/smaclite/np_ops.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -16,31 +18,14 @@ namespace seac::sim::smaclite {
 namespace {
 
 // sklearn raises to its metric's p, a run-time value, with libm's pow. Read
-// through volatiles so that the compiler cannot fold pow(v, 2.0) into v * v.
-volatile double g_pow_two = 2.0;
+// through a volatile so that the compiler cannot fold pow(s, 0.5) into sqrt.
 volatile double g_pow_half = 0.5;
 
 // glibc's pow is within 0.54 ulp of the exact result (its e_pow.c), so it
 // returns an exactly representable result exactly, and otherwise one of the two
 // doubles around the exact result: the correctly rounded one or its neighbour.
 
-// pow(v, 2.0) as glibc returns it: v * v when that product is exact, else pow.
-double pow_two(double v) {
-  const double p = v * v;
-  if (v == 0) return p;
-  const double a = std::fabs(v);
-  if (a > 0x1p-450 && a < 0x1p+450) {
-    // The rounding error of v * v (Veltkamp's split, Dekker's product; exact
-    // in double arithmetic without fused multiply-adds, and this file is
-    // built with -ffp-contract=off).
-    const double c = 134217729.0 * v;  // 2^27 + 1
-    const double hi = c - (c - v);
-    const double lo = v - hi;
-    const double err = ((hi * hi - p) + 2.0 * hi * lo) + lo * lo;
-    if (err == 0) return p;
-  }
-  return std::pow(v, g_pow_two);
-}
+// pow(v, 2.0) as glibc returns it: np_ops.h's pow2.
 
 double next_up(double r) {  // r >= 0, finite
   std::uint64_t bits;
@@ -150,13 +135,13 @@ void KdTree::query_node(int i_node, double x, double y, double r, std::vector<st
   // min_max_dist
   const double lo0 = node.lower[0] - x, hi0 = x - node.upper[0];
   const double lo1 = node.lower[1] - y, hi1 = y - node.upper[1];
-  const double min_sum = pow_two(0.5 * ((lo0 + std::fabs(lo0)) + (hi0 + std::fabs(hi0)))) +
-                         pow_two(0.5 * ((lo1 + std::fabs(lo1)) + (hi1 + std::fabs(hi1))));
+  const double min_sum = pow2(0.5 * ((lo0 + std::fabs(lo0)) + (hi0 + std::fabs(hi0)))) +
+                         pow2(0.5 * ((lo1 + std::fabs(lo1)) + (hi1 + std::fabs(hi1))));
   // 1. every point farther than r
   if (root_exceeds(min_sum, r)) return;
   const double far0 = std::max(std::fabs(lo0), std::fabs(hi0));
   const double far1 = std::max(std::fabs(lo1), std::fabs(hi1));
-  const double max_sum = pow_two(far0) + pow_two(far1);
+  const double max_sum = pow2(far0) + pow2(far1);
   // 2. every point within r
   if (!root_exceeds(max_sum, r)) {
     for (int k = node.idx_start; k < node.idx_end; ++k) {

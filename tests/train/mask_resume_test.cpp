@@ -5,11 +5,14 @@
 // action, and a checkpoint of the two (VectorEnv::save's JSON, the
 // learner's bytes, the trainer's checkpoint contents) loaded into fresh
 // objects continues exactly as the uninterrupted run. Also the shape the
-// trainer gives such a world's learner and evaluation's masked acting.
+// trainer gives such a world's learner, evaluation's masked acting, and the
+// trainer itself on SMAClite (a crashed run resumed equals the uninterrupted
+// one).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
 #include <memory>
 #include <string>
 #include <vector>
@@ -19,7 +22,11 @@
 #include "agents/learner.h"
 #include "sim/env.h"
 #include "sim/vector_env.h"
+#include "sim/registry.h"
+#include "tests/train/test_util.h"
 #include "train/evaluate.h"
+#include "train/run_dir.h"
+#include "train/trainer.h"
 
 namespace {
 
@@ -210,4 +217,66 @@ TEST_CASE("masks: a checkpoint (vector env + learner) resumes exactly as the uni
   CHECK(venv_a->save() == venv_b->save());
   CHECK(std::vector<std::uint8_t>(venv_a->action_mask(), venv_a->action_mask() + mask_size) ==
         std::vector<std::uint8_t>(venv_b->action_mask(), venv_b->action_mask() + mask_size));
+}
+
+TEST_CASE("masks: the trainer on SMAClite, crashed and resumed, equals the uninterrupted run", "[train][mask][resume]") {
+  const Algo algo = GENERATE(Algo::kSeac, Algo::kIql);
+  INFO(seac::agents::algo_name(algo));
+  const std::string id = "smaclite-3m-v0";
+  try {
+    (void)seac::sim::parse_env_id(id);
+  } catch (const seac::sim::Error&) {
+    WARN("no SMAClite world in this build; skipped");
+    return;
+  }
+  using namespace seac::train;
+  TrainConfig c;
+  c.env_id = id;
+  c.seed = 4;
+  c.hp = Hyperparams::for_algo(algo);
+  c.hp.hidden = 16;
+  if (algo == Algo::kIql) {
+    c.hp.warmup = 100;
+    c.hp.batch_size = 16;
+    c.hp.buffer_capacity = 1000;
+    c.hp.epsilon_steps = 400;  // (seac train sets it from the budget)
+    c.steps = 400;
+  } else {
+    c.steps = 800;
+  }
+  c.log_interval = c.steps / 8;
+  c.eval_interval = c.steps / 2;
+  c.eval_episodes = 2;
+  c.save_interval = c.steps / 4;
+  test::TempDir dir;
+  TrainOptions full;
+  full.out_dir = dir / "full";
+  train(c, full);
+  const std::string ckpt = resolve_checkpoint(full.out_dir);
+  CHECK(read_json_file(ckpt + "/trainer.json")["shape"]["action_masks"] == true);
+  const std::string bytes = test::slurp(ckpt + "/learner.bin");
+  // The masked layouts: actor-critic files are version 3 (agents/learner.cpp),
+  // Q-learner files version 2 with format 2 after the algorithm's name.
+  std::uint32_t version = 0, format = 0;
+  std::memcpy(&version, bytes.data() + 8, 4);
+  if (algo == Algo::kIql) {
+    std::memcpy(&format, bytes.data() + 8 + 4 + 8 + 3, 4);  // after the name's length and "iql"
+    CHECK(version == 2);
+    CHECK(format == 2);
+  } else {
+    CHECK(version == 3);
+  }
+
+  struct Crash {};
+  TrainOptions opt;
+  opt.out_dir = dir / "crashed";
+  const std::int64_t at = c.steps / 2 + c.steps / 8;  // past the checkpoint at steps / 2
+  opt.on_update = [at](std::int64_t ts) {
+    if (ts == at) throw Crash();
+  };
+  CHECK_THROWS_AS(train(c, opt), Crash);
+  resume(opt.out_dir, std::nullopt, TrainOptions{});
+  CHECK(test::metrics_without_wall_clock(opt.out_dir + "/metrics.csv") ==
+        test::metrics_without_wall_clock(full.out_dir + "/metrics.csv"));
+  CHECK(test::slurp(resolve_checkpoint(opt.out_dir) + "/learner.bin") == bytes);
 }

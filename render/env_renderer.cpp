@@ -10,6 +10,7 @@
 #include "sim/mpe/simple_tag.h"
 #include "sim/physics/predator_prey.h"
 #include "sim/physics/warehouse.h"
+#include "sim/smaclite/smaclite_env.h"
 
 namespace seac::render {
 
@@ -51,6 +52,12 @@ bool native_frame_size(const sim::Env& env, int& width, int& height) {
     native_size(scene, width, height);
     return true;
   }
+  if (const auto* sm = dynamic_cast<const sim::SmacliteEnv*>(&env)) {
+    SmacliteScene scene;
+    scene_of(*sm, scene);
+    native_size(scene, width, height);
+    return true;
+  }
   return false;
 }
 
@@ -74,6 +81,13 @@ EnvRenderer::EnvRenderer(const sim::Env& env, const RenderOptions& options)
     if (!options.camera.empty() && options.camera != "top")
       throw std::runtime_error("camera '" + options.camera + "' is not available for " + family_ +
                                " (the particle world has one camera: top)");
+    return;
+  }
+  if (dynamic_cast<const sim::SmacliteEnv*>(&env)) {
+    if (!options.camera.empty() && options.camera != "top" && options.camera != "map")
+      throw std::runtime_error("camera '" + options.camera + "' is not available for " + family_ +
+                               " (cameras: top, the playable area; map, the whole map)");
+    smaclite_camera_ = options.camera == "map" ? SmacliteCamera::kMap : SmacliteCamera::kTop;
     return;
   }
   const MujocoView view = mujoco_view(env);
@@ -138,6 +152,9 @@ void EnvRenderer::render(const sim::Env& env, Image& out) {
   } else if (const auto* mpe = dynamic_cast<const sim::MpeSimpleTagEnv*>(&env)) {
     scene_of(*mpe, mpe_);
     draw(mpe_, out, mpe_scratch_);
+  } else if (const auto* sm = dynamic_cast<const sim::SmacliteEnv*>(&env)) {
+    scene_of(*sm, smaclite_);
+    draw(smaclite_, out, smaclite_camera_);
   } else {
     throw std::runtime_error("render: expected a " + family_ + " environment, got " + env.family());
   }

@@ -1,5 +1,6 @@
-// Frames of any seac environment: the grid worlds and the MPE particle
-// world through the software rasteriser (render/grid.h, render/mpe.h), the MuJoCo worlds through MuJoCo's renderer in
+// Frames of any seac environment: the grid worlds, the MPE particle world
+// and SMAClite battles through the software rasteriser (render/grid.h,
+// render/mpe.h, render/smaclite.h), the MuJoCo worlds through MuJoCo's renderer in
 // an OSMesa context (render/mujoco_renderer.h). In the physics warehouse the
 // requested shelves are drawn teal, as upstream's renderer draws them.
 // Rendering only reads the environment.
@@ -13,6 +14,7 @@
 #include "render/image.h"
 #include "render/mpe.h"
 #include "render/mujoco_renderer.h"
+#include "render/smaclite.h"
 #include "sim/env.h"
 
 namespace seac::render {
@@ -21,7 +23,8 @@ struct RenderOptions {
   int width = 640;   // 1 .. kMaxFrameSide
   int height = 480;  // 1 .. kMaxFrameSide
   // MuJoCo worlds: "" (the model's "perspective", else "top", else free),
-  // "free" or a model camera. Grid and MPE worlds: "" or "top".
+  // "free" or a model camera. Grid and MPE worlds: "" or "top". SMAClite:
+  // "" or "top" (the playable area) or "map" (the whole map).
   std::string camera;
   bool shadows = false;      // MuJoCo only
   bool reflections = false;  // MuJoCo only
@@ -37,8 +40,8 @@ struct MujocoView {
 MujocoView mujoco_view(const sim::Env& env);
 
 // Upstream's window size for a grid world (render/grid.h native_size: 30-
-// pixel warehouse cells, 50-pixel foraging cells), even for H.264, or for
-// the MPE world (700 x 700). Returns
+// pixel warehouse cells, 50-pixel foraging cells), even for H.264, for
+// the MPE world (700 x 700) or for SMAClite (32 pixels per map unit). Returns
 // false, leaving the arguments, for worlds without one (the MuJoCo worlds).
 bool native_frame_size(const sim::Env& env, int& width, int& height);
 
@@ -73,6 +76,8 @@ class EnvRenderer {
   RwareScene rware_;
   MpeScene mpe_;
   Image mpe_scratch_;
+  SmacliteScene smaclite_;
+  SmacliteCamera smaclite_camera_ = SmacliteCamera::kTop;
 };
 
 }  // namespace seac::render

@@ -16,6 +16,7 @@
 #include "sim/adapter/particle_actions.h"
 #include "sim/grid/lbf.h"
 #include "sim/grid/rware.h"
+#include "sim/smaclite/smaclite_env.h"
 
 namespace seac::render {
 namespace {
@@ -112,6 +113,11 @@ std::string agent_info(const State& s) {
   } else if (const auto* rw = dynamic_cast<const sim::RwareEnv*>(s.env)) {
     const auto& a = rw->agents()[static_cast<std::size_t>(s.agent)];
     o << " (at row " << a.y + 1 << ", col " << a.x + 1 << (a.carrying_shelf >= 0 ? ", carrying shelf)" : ")");
+  } else if (const auto* sm = dynamic_cast<const sim::SmacliteEnv*>(s.env)) {
+    const auto& w = sm->world();
+    const auto& u = w.units()[static_cast<std::size_t>(w.agent_ids()[static_cast<std::size_t>(s.agent)])];
+    o << " (" << w.type_of(u).name << ", hp " << u.hp << "/" << w.type_of(u).hp << ", at " << u.pos.x << ", "
+      << u.pos.y << (u.alive ? ")" : ", dead)");
   }
   return o.str();
 }

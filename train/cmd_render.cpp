@@ -42,12 +42,12 @@ void add_frame_options(CLI::App& sub, FrameCli& f) {
   sub.add_option("--height", f.height, "frame height in pixels (even for video)")->capture_default_str();
   sub.add_option("--camera", f.camera,
                  "MuJoCo worlds: a camera of the model (default: 'perspective', else 'top') or 'free'; "
-                 "grid worlds: 'top'");
+                 "grid and MPE worlds: 'top'; SMAClite: 'top' (the playable area) or 'map' (the whole map)");
   sub.add_flag("--shadows", f.shadows, "MuJoCo worlds: draw shadows and reflections (slower)");
   sub.add_option("--samples", f.samples, "MuJoCo worlds: multisampling 0, 2, 4 or 8")->capture_default_str();
   sub.add_flag("--native-size", f.native,
-               "grid worlds: upstream's window size (30-pixel warehouse / 50-pixel foraging cells) instead of "
-               "--width/--height");
+               "grid, MPE and SMAClite worlds: upstream's window size (30-pixel warehouse / 50-pixel foraging "
+               "cells, 700x700 MPE, 32 pixels per SMAClite map unit) instead of --width/--height");
 }
 
 render::RenderOptions to_render_options(const FrameCli& f, const sim::Env& env) {

@@ -13,7 +13,7 @@
 using namespace seac::train;
 
 TEST_CASE("presets are the paper's tasks with upstream budgets", "[train][config]") {
-  REQUIRE(presets().size() == 13);  // the nine reference configs (foraging1-5, rware1-4), then two continuous
+  REQUIRE(presets().size() == 14);  // the nine reference configs (foraging1-5, rware1-4), two predator-prey, SMAC 3m, two continuous
   const Preset& p = find_preset("lbf-10x10-3p-3f");
   CHECK(p.env_id == "Foraging-10x10-3p-3f-v3");
   CHECK(p.time_limit == 25);

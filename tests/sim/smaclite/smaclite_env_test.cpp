@@ -331,3 +331,32 @@ TEST_CASE("smaclite: malformed unit, map and terrain files name the file, field 
   CHECK(error_of([] { seac::sim::make_env("smaclite-4m-v0"); }).find("smaclite-4m-v0") != std::string::npos);
   CHECK(error_of([] { seac::sim::make_env("smaclite-3m-v0", {"reward=shaped"}); }).find("reward") != std::string::npos);
 }
+
+// The three outcomes of 3m under scripted play, 100 episodes each (seeds
+// 1000-1099): random available actions lose, focused fire (every agent
+// attacks the lowest-numbered enemy in range, else moves east) wins, and
+// retreating west until the 60-step limit draws. The README quotes these.
+TEST_CASE("smaclite: 3m under scripted play: random loses, focused fire wins, retreat draws", "[smaclite]") {
+  auto env = make("3m");
+  std::mt19937 g(1);
+  for (int policy = 0; policy < 3; ++policy) {
+    int won = 0, lost = 0, drawn = 0;
+    for (int ep = 0; ep < 100; ++ep) {
+      env->reset(static_cast<std::uint64_t>(1000 + ep));
+      while (!env->done() && !env->truncated()) {
+        std::vector<int> a;
+        if (policy == 0) a = random_actions(*env, g);
+        else if (policy == 1) a = focus_fire(*env);
+        else
+          for (int i = 0; i < 3; ++i) a.push_back(!env->action_mask(i)[1] ? 0 : env->action_mask(i)[5] ? 5 : 1);
+        env->step(a.data());
+      }
+      const float r = env->rewards()[0];
+      (r > 0 ? won : r < 0 ? lost : drawn) += 1;
+    }
+    INFO("policy " << policy << ": " << won << " won, " << lost << " lost, " << drawn << " drawn");
+    if (policy == 0) CHECK(lost >= 80);  // measured: 90 lost, 10 drawn
+    if (policy == 1) CHECK(won == 100);
+    if (policy == 2) CHECK(drawn == 100);
+  }
+}

@@ -152,7 +152,7 @@ TEST_CASE("smaclite: every map replays upstream's trajectory exactly", "[smaclit
       const Replay r = replay(map);
       INFO(map << ": " << r.first_difference);
       CHECK(r.first_difference.empty());
-      CHECK(r.steps >= 30);
+      CHECK(r.steps >= 60);
     }
   }
 }

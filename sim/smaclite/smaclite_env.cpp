@@ -66,7 +66,6 @@ SmacliteEnv::SmacliteEnv(SmacliteConfig config) : config_(std::move(config)), wo
   actions.nvec = {world_.n_actions()};
   init_buffers(world_.n_agents(), std::move(obs), std::move(actions));
   enable_action_mask();
-  avail_.assign(static_cast<std::size_t>(world_.n_agents()) * world_.n_actions(), 0);
   world_.np_random().seed(0);
   reset();
 }
@@ -83,21 +82,13 @@ void SmacliteEnv::reset() {
   write_observations();
 }
 
-void SmacliteEnv::write_masks() {
-  world_.avail_actions(avail_.data());
-  const int n = world_.n_actions();
-  for (int i = 0; i < num_agents(); ++i)
-    std::copy(avail_.begin() + static_cast<std::ptrdiff_t>(i) * n, avail_.begin() + static_cast<std::ptrdiff_t>(i + 1) * n,
-              action_mask_mut(i));
-}
-
 void SmacliteEnv::write_observations() {
   world_.obs(obs_mut(0));
-  write_masks();
+  world_.avail_actions(action_mask_mut(0));  // the mask is [agent][n_actions], as upstream's list
 }
 
 void SmacliteEnv::step_discrete(const int* actions) {
-  dense_reward_ = world_.step(actions);
+  dense_reward_ = world_.step(actions, action_mask());  // Env::step checked the actions against it
   ++steps_;
   const bool won = world_.all_enemies_dead();
   const bool lost = !won && world_.all_agents_dead();

@@ -66,14 +66,11 @@ class SmacliteEnv final : public Env {
   void step_discrete(const int* actions) override;
 
  private:
-  void write_masks();
-
   SmacliteConfig config_;
   smaclite::World world_;
   int time_limit_ = 0;
   int steps_ = 0;
   double dense_reward_ = 0;
-  std::vector<std::uint8_t> avail_;
 };
 
 }  // namespace seac::sim

@@ -304,8 +304,6 @@ void World::rebuild_after_load() {
   }
   update_finders();
   shuffled_.reserve(units_.size());
-  visible_allies_.resize(units_.size());
-  visible_enemies_.resize(units_.size());
   avail_scratch_.resize(static_cast<std::size_t>(n_agents()) * n_actions_);
   avail_row_.resize(static_cast<std::size_t>(n_actions_));
 }
@@ -316,9 +314,11 @@ void World::update_finders() {
   finder_enemy_.update(units_, alive_enemies_, map_);
 }
 
-double World::step(const int* actions) {
-  for (int i = 0; i < n_agents(); ++i) last_actions_[static_cast<std::size_t>(i)] = actions[i];
-  avail_actions(avail_scratch_.data());
+double World::step(const int* actions, const std::uint8_t* avail) {
+  if (avail == nullptr) {
+    avail_actions(avail_scratch_.data());
+    avail = avail_scratch_.data();
+  }
   for (int i = 0; i < n_agents(); ++i) {
     const int a = actions[i];
     Unit& u = units_[static_cast<std::size_t>(agent_ids_[static_cast<std::size_t>(i)])];
@@ -327,9 +327,10 @@ double World::step(const int* actions) {
       if (a != 0) throw Error("smaclite: agent " + std::to_string(i) + " is dead; its only action is 0, got " + std::to_string(a));
       continue;
     }
-    if (!avail_scratch_[static_cast<std::size_t>(i) * n_actions_ + a])
+    if (!avail[static_cast<std::size_t>(i) * n_actions_ + a])
       throw Error("smaclite: invalid action for agent " + std::to_string(i) + ": " + std::to_string(a));
   }
+  for (int i = 0; i < n_agents(); ++i) last_actions_[static_cast<std::size_t>(i)] = actions[i];
   for (int i = 0; i < n_agents(); ++i) {
     Unit& u = units_[static_cast<std::size_t>(agent_ids_[static_cast<std::size_t>(i)])];
     if (u.alive) u.command = command_for(u, actions[i]);
@@ -812,14 +813,12 @@ void World::obs(float* out) {
       std::fill(o, o + obs_size_, 0.0f);
       continue;
     }
-    auto& allies = visible_allies_[0];
-    auto& enemies = visible_enemies_[0];
-    allies.clear();
-    enemies.clear();
+    visible_allies_.clear();
+    visible_enemies_.clear();
     const UnitType& t = type_of(u);
-    finder_ally_.query(u, t.plane, t.valid_targets, kAgentSightRange, false, false, allies);
-    finder_enemy_.query(u, t.plane, t.valid_targets, kAgentSightRange, false, false, enemies);
-    agent_obs(u, allies, enemies, o);
+    finder_ally_.query(u, t.plane, t.valid_targets, kAgentSightRange, false, false, visible_allies_);
+    finder_enemy_.query(u, t.plane, t.valid_targets, kAgentSightRange, false, false, visible_enemies_);
+    agent_obs(u, visible_allies_, visible_enemies_, o);
   }
 }
 

@@ -112,8 +112,10 @@ class World {
   // Upstream's reset without the seeding (the generator carries on).
   void reset();
   // Upstream's step: the joint action, then kStepMul game ticks. Returns the
-  // scaled dense reward; throws Error for an unavailable action.
-  double step(const int* actions);
+  // scaled dense reward; throws Error for an unavailable action. `avail` is
+  // avail_actions() of the current state if the caller has it (the Env's
+  // mask), else the world computes it.
+  double step(const int* actions, const std::uint8_t* avail = nullptr);
   bool all_enemies_dead() const { return alive_enemies_.empty(); }
   bool all_agents_dead() const { return alive_agents_.empty(); }
 
@@ -209,7 +211,7 @@ class World {
   std::vector<int> shuffled_, batch_;
   std::vector<double> radii_;
   std::vector<std::pair<int, double>> neighbours_, neighbours2_;
-  std::vector<std::vector<std::pair<int, double>>> visible_allies_, visible_enemies_;
+  std::vector<std::pair<int, double>> visible_allies_, visible_enemies_;
   std::vector<Line> lines_, lp3_lines_;
   std::vector<std::uint8_t> avail_scratch_;
   mutable std::vector<std::uint8_t> avail_row_;

@@ -442,12 +442,18 @@ std::vector<std::string> shipped_maps() {
   return names;
 }
 
-MapInfo load_map(const std::string& name) {
+std::string shipped_map_name(const std::string& name) {
   for (const auto& n : shipped_maps())
-    if (lower(n) == lower(name)) {
-      const std::string rel = "smaclite/maps/" + n + ".json";
-      return parse_map(read_model_file(rel), models_dir() + "/" + rel, models_dir() + "/smaclite/maps");
-    }
+    if (lower(n) == lower(name)) return n;
+  return "";
+}
+
+MapInfo load_map(const std::string& name) {
+  const std::string n = shipped_map_name(name);
+  if (!n.empty()) {
+    const std::string rel = "smaclite/maps/" + n + ".json";
+    return parse_map(read_model_file(rel), models_dir() + "/" + rel, models_dir() + "/smaclite/maps");
+  }
   std::string list;
   for (const auto& n : shipped_maps()) list += (list.empty() ? "" : ", ") + n;
   throw Error("smaclite: unknown map \"" + name + "\" (maps: " + list + "; or give map_file=PATH)");

@@ -76,6 +76,9 @@ const std::vector<std::string>& standard_unit_names();
 const std::vector<std::string>& terrain_preset_names();
 // The maps shipped in models/smaclite/maps (file stems, sorted).
 std::vector<std::string> shipped_maps();
+// The shipped map whose name equals `name` ignoring case ("MMM" -> "mmm"),
+// or "" if there is none.
+std::string shipped_map_name(const std::string& name);
 
 // Parses a unit file's JSON text; `path` names it in errors, `key` is the
 // name the map used.

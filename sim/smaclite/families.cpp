@@ -1,7 +1,5 @@
 #include "sim/smaclite/families.h"
 
-#include <cctype>
-
 #include <nlohmann/json.hpp>
 
 #include "sim/smaclite/data.h"
@@ -10,11 +8,6 @@
 namespace seac::sim {
 
 namespace {
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
 
 std::vector<std::string> ids() {
   std::vector<std::string> v;
@@ -36,14 +29,10 @@ std::vector<EnvFamily> smaclite_env_families() {
         if (id.size() <= prefix.size() + suffix.size() || id.compare(0, prefix.size(), prefix) != 0 ||
             id.compare(id.size() - suffix.size(), suffix.size(), suffix) != 0)
           return std::nullopt;
-        const std::string map = id.substr(prefix.size(), id.size() - prefix.size() - suffix.size());
-        for (const auto& m : smaclite::shipped_maps())
-          if (lower(m) == lower(map)) {
-            SmacliteConfig c;
-            c.map = m;
-            return c.to_json();
-          }
-        return std::nullopt;
+        SmacliteConfig c;
+        c.map = smaclite::shipped_map_name(id.substr(prefix.size(), id.size() - prefix.size() - suffix.size()));
+        if (c.map.empty()) return std::nullopt;
+        return c.to_json();
       },
       [] { return SmacliteConfig{}.to_json(); },
       [](const nlohmann::json& p) -> std::unique_ptr<Env> {

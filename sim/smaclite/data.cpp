@@ -449,9 +449,9 @@ std::string shipped_map_name(const std::string& name) {
 }
 
 MapInfo load_map(const std::string& name) {
-  const std::string n = shipped_map_name(name);
-  if (!n.empty()) {
-    const std::string rel = "smaclite/maps/" + n + ".json";
+  const std::string stem = shipped_map_name(name);
+  if (!stem.empty()) {
+    const std::string rel = "smaclite/maps/" + stem + ".json";
     return parse_map(read_model_file(rel), models_dir() + "/" + rel, models_dir() + "/smaclite/maps");
   }
   std::string list;

@@ -185,6 +185,7 @@ std::string write_report(const std::string& sweep_dir) {
     po.runs = dirs;
     po.out = (out / ("curves-" + t.name + ".png")).string();
     po.title = t.name + (scaled ? " (scaled budget)" : "");
+    po.key = "outside top center horizontal";  // above the axes: inside, a legend covers a curve in some task
     try {
       // The curves as numbers too (run directories' metrics.csv are not kept in git).
       std::ostringstream csv;
@@ -246,7 +247,7 @@ std::string write_report(const std::string& sweep_dir) {
         }
       }
       pa.metric = "agent return";
-      pa.key = "right bottom";
+      pa.key = "outside top center horizontal";
       write_file_atomic((out / ("agents-" + t.name + ".csv")).string(), csv.str());
       plot_groups(groups, pa);
       md << "![" << t.name << " best and worst agent](agents-" << t.name << ".png)\n\n";

@@ -21,6 +21,11 @@ namespace seac::train {
 namespace {
 
 namespace fs = std::filesystem;
+
+// The report figures' legend, above the axes: inside them it covers a curve in
+// some task.
+constexpr const char* kLegend = "outside top center horizontal";
+
 using nlohmann::json;
 
 std::string fmt(double v, const char* f = "%.3g") {
@@ -185,7 +190,7 @@ std::string write_report(const std::string& sweep_dir) {
     po.runs = dirs;
     po.out = (out / ("curves-" + t.name + ".png")).string();
     po.title = t.name + (scaled ? " (scaled budget)" : "");
-    po.key = "outside top center horizontal";  // above the axes: inside, a legend covers a curve in some task
+    po.key = kLegend;
     try {
       // The curves as numbers too (run directories' metrics.csv are not kept in git).
       std::ostringstream csv;
@@ -247,7 +252,7 @@ std::string write_report(const std::string& sweep_dir) {
         }
       }
       pa.metric = "agent return";
-      pa.key = "outside top center horizontal";
+      pa.key = kLegend;
       write_file_atomic((out / ("agents-" + t.name + ".csv")).string(), csv.str());
       plot_groups(groups, pa);
       md << "![" << t.name << " best and worst agent](agents-" << t.name << ".png)\n\n";

@@ -244,4 +244,46 @@ MetricsTable read_metrics_csv(const std::string& path) {
   return t;
 }
 
+std::string curve_csv(const MetricsTable& t, std::size_t max_rows) {
+  if (max_rows < 1) throw std::runtime_error("curve_csv: max_rows must be >= 1");
+  const int ts = t.column("timesteps"), rate = t.column("timesteps_per_second");
+  std::vector<int> cols = {ts, t.column("return_mean")};
+  if (cols[0] < 0) throw std::runtime_error("metrics: no timesteps column");
+  if (cols[1] < 0) throw std::runtime_error("metrics: no return_mean column");
+  for (int a = 0; t.column("agent" + std::to_string(a) + "/return") >= 0; ++a)
+    cols.push_back(t.column("agent" + std::to_string(a) + "/return"));
+  if (t.column("importance_weight/mean") >= 0) cols.push_back(t.column("importance_weight/mean"));
+  std::string out;
+  for (int c : cols) out += t.columns[static_cast<std::size_t>(c)] + ",";
+  out += "wall_seconds\n";
+  const std::size_t n = t.rows.size();
+  const std::size_t k = (n + max_rows - 1) / max_rows;
+  double wall = 0, prev = 0;
+  char buf[32];
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& row = t.rows[i];
+    const auto& x = row[static_cast<std::size_t>(ts)];
+    if (x) {
+      if (rate >= 0) {
+        const auto& r = row[static_cast<std::size_t>(rate)];
+        if (r && *r > 0) wall += (*x - prev) / *r;
+      }
+      prev = *x;
+    }
+    if ((i + 1) % k != 0 && i + 1 != n) continue;
+    for (int c : cols) {
+      const auto& v = row[static_cast<std::size_t>(c)];
+      if (v) {
+        std::snprintf(buf, sizeof buf, "%.9g", *v);
+        out += buf;
+      }
+      out += ',';
+    }
+    std::snprintf(buf, sizeof buf, "%.1f", wall);
+    out += buf;
+    out += '\n';
+  }
+  return out;
+}
+
 }  // namespace seac::train

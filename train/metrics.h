@@ -20,6 +20,7 @@
 // Empty fields mean "no value" (e.g. no episode finished since the last row).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -79,5 +80,16 @@ struct MetricsTable {
 };
 // Reads metrics.csv; throws std::runtime_error naming the file and line.
 MetricsTable read_metrics_csv(const std::string& path);
+
+// A run's curve.csv: the part of its metrics.csv that a sweep report plots,
+// small enough to keep in git beside final-eval.json (metrics.csv is not).
+// Columns: timesteps, return_mean, agent<i>/return, importance_weight/mean
+// (where metrics.csv has it), then wall_seconds: the training wall time up to
+// the row, summed over every row of metrics.csv (timesteps since the previous
+// row over its timesteps_per_second). Rows: every k-th of metrics.csv and
+// always its last, k the smallest that keeps at most `max_rows`. Throws
+// std::runtime_error when `t` has no timesteps or no return_mean column.
+constexpr std::size_t kCurveRows = 500;
+std::string curve_csv(const MetricsTable& t, std::size_t max_rows = kCurveRows);
 
 }  // namespace seac::train

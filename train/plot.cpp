@@ -63,19 +63,19 @@ std::vector<CurveGroup> load_curves(const PlotOptions& o) {
     } catch (const nlohmann::json::exception& e) {
       throw std::runtime_error(dir + "/config.json: " + e.what());
     }
-    const MetricsTable t = read_metrics_csv((fs::path(dir) / "metrics.csv").string());
+    const MetricsTable t = read_metrics_csv((fs::path(dir) / o.file).string());
     const int xi = t.column("timesteps");
-    if (xi < 0) throw std::runtime_error(dir + "/metrics.csv: no timesteps column");
+    if (xi < 0) throw std::runtime_error(dir + "/" + o.file + ": no timesteps column");
     // The columns a row's value comes from: one, or every agent's return.
     const bool best = o.metric == "agent_return/max", worst = o.metric == "agent_return/min";
     std::vector<int> cols;
     if (best || worst) {
       for (int a = 0; t.column("agent" + std::to_string(a) + "/return") >= 0; ++a)
         cols.push_back(t.column("agent" + std::to_string(a) + "/return"));
-      if (cols.empty()) throw std::runtime_error(dir + "/metrics.csv: no agent<i>/return columns");
+      if (cols.empty()) throw std::runtime_error(dir + "/" + o.file + ": no agent<i>/return columns");
     } else {
       cols.push_back(t.column(o.metric));
-      if (cols[0] < 0) throw std::runtime_error(dir + "/metrics.csv: no column '" + o.metric + "'");
+      if (cols[0] < 0) throw std::runtime_error(dir + "/" + o.file + ": no column '" + o.metric + "'");
     }
     for (const auto& row : t.rows) {
       const auto& x = row[static_cast<std::size_t>(xi)];
@@ -93,7 +93,7 @@ std::vector<CurveGroup> load_curves(const PlotOptions& o) {
         r.s.y.push_back(*y);
       }
     }
-    if (r.s.x.empty()) throw std::runtime_error(dir + "/metrics.csv: no values of '" + o.metric + "'");
+    if (r.s.x.empty()) throw std::runtime_error(dir + "/" + o.file + ": no values of '" + o.metric + "'");
     runs.push_back(std::move(r));
   }
   bool many_envs = false;

@@ -10,6 +10,7 @@ namespace seac::train {
 
 struct PlotOptions {
   std::vector<std::string> runs;        // run directories
+  std::string file = "metrics.csv";     // the file read in each (the sweep report: curve.csv)
   std::string out = "curves.png";       // PNG path
   // A metrics.csv column, or `agent_return/max` / `agent_return/min`: per
   // row, the best / worst agent's mean episode return (the agent<i>/return

@@ -23,6 +23,7 @@
 #include <toml++/toml.h>
 
 #include "agents/hyperparams.h"
+#include "train/metrics.h"
 #include "train/presets.h"
 #include "train/run_dir.h"
 
@@ -381,6 +382,21 @@ pid_t spawn(const std::string& binary, const std::vector<std::string>& args, con
 
 }  // namespace
 
+bool write_run_curve(const std::string& dir) {
+  const std::string metrics = (fs::path(dir) / "metrics.csv").string();
+  std::error_code ec;
+  if (!fs::is_regular_file(metrics, ec)) return false;
+  std::string text;
+  try {
+    text = curve_csv(read_metrics_csv(metrics));
+  } catch (const std::exception& e) {
+    const std::string what = e.what();
+    throw std::runtime_error(what.rfind(metrics, 0) == 0 ? what : metrics + ": " + what);
+  }
+  write_file_atomic((fs::path(dir) / "curve.csv").string(), text);
+  return true;
+}
+
 SweepResult run_local(const std::vector<SweepRun>& runs, const LocalOptions& o) {
   if (o.jobs < 1) throw std::runtime_error("--jobs: must be >= 1, got " + std::to_string(o.jobs));
   SweepResult res;
@@ -436,9 +452,11 @@ SweepResult run_local(const std::vector<SweepRun>& runs, const LocalOptions& o) 
     const pid_t pid = spawn(o.binary, args, r.dir + ".log", true, r.dir + ".log");
     active[pid] = Active{i, false};
   };
-  auto fail = [&](std::size_t i, const std::string& why) {
+  // The run's log names what its seac process failed on; `own` failures are
+  // the scheduler's, named by `why`.
+  auto fail = [&](std::size_t i, const std::string& why, bool own = false) {
     const SweepRun& r = runs[i];
-    std::string line = last_line(r.dir + ".log");
+    std::string line = own ? why : last_line(r.dir + ".log");
     if (line.empty()) line = why;
     write_file_atomic(r.dir + ".failed", line + "\n");
     ++res.failed;
@@ -488,6 +506,14 @@ SweepResult run_local(const std::vector<SweepRun>& runs, const LocalOptions& o) 
         continue;
       }
       log("reproduce: stopped " + r.key() + " (resumable)");
+      fs::remove(r.dir + ".lock", ec);
+      continue;
+    }
+    try {
+      write_run_curve(r.dir);
+    } catch (const std::exception& e) {
+      fs::remove(r.dir + "/final-eval.json.tmp", ec);
+      fail(a.run, e.what(), true);
       fs::remove(r.dir + ".lock", ec);
       continue;
     }

@@ -75,6 +75,13 @@ struct RunStatus {
 };
 RunStatus run_status(const SweepRun& r);
 
+// Writes DIR/curve.csv (train/metrics.h's curve_csv) from DIR/metrics.csv,
+// atomically; false, writing nothing, when DIR has no metrics.csv. A finished
+// sweep run keeps it (the report draws from it), so that a clean clone of the
+// results can be reported again. Throws naming the file when metrics.csv
+// cannot be read.
+bool write_run_curve(const std::string& dir);
+
 // Writes DIR/sweep.json, or checks an existing one: the same budget scale,
 // and every run both experiment files define defined the same way (tasks and
 // seeds may be added, paper values and titles may change; the file is then

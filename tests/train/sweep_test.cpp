@@ -215,6 +215,44 @@ TEST_CASE("seac reproduce runs, resumes, reports failures and writes the report"
     for (const auto& [k, v] : best) CHECK(v >= worst.at(k));
   }
 
+  // A clean clone of the results has no metrics.csv (git ignores it), only
+  // each finished run's curve.csv: its report draws the same curves and costs.
+  const auto without_rate = [](const std::string& csv) {  // runs.csv less its last (derived) column
+    std::string s;
+    std::istringstream in(csv);
+    for (std::string line; std::getline(in, line);) s += line.substr(0, line.rfind(',')) + "\n";
+    return s;
+  };
+  const std::string runs_csv = slurp(out + "/report/runs.csv"), agents_csv = slurp(out + "/report/agents-coop.csv"),
+                    weights_csv = slurp(out + "/report/weights-coop.csv");
+  CHECK_THAT(weights_csv, Catch::StartsWith("algo,runs,timesteps,importance_weight_mean,importance_weight_std\nseac,2,"));
+  CHECK_THAT(runs_csv, Catch::Contains("\ncoop,iac,1,done,400,400,"));
+  for (const auto& run : expand_runs(e, out, {}, 1.0)) {
+    INFO(run.key());
+    REQUIRE(fs::is_regular_file(run.dir + "/curve.csv"));
+    fs::remove(run.dir + "/metrics.csv");
+  }
+  r = run_seac(dir, "reproduce --report '" + out + "'");
+  INFO(r.err);
+  REQUIRE(r.code == 0);
+  CHECK(slurp(out + "/report/curves-coop.csv") == curves);
+  CHECK(slurp(out + "/report/agents-coop.csv") == agents_csv);
+  CHECK(slurp(out + "/report/weights-coop.csv") == weights_csv);
+  CHECK(slurp(out + "/report/runs.csv") == runs_csv);
+  CHECK_THAT(slurp(out + "/report/REPORT.md"), !Catch::Contains("carried"));
+  // Runs that finished before runs kept a curve.csv: their algorithm's curves
+  // and their costs are carried from the previous report, which says so.
+  for (const auto& run : expand_runs(e, out, {"coop/iac/*"}, 1.0)) fs::remove(run.dir + "/curve.csv");
+  r = run_seac(dir, "reproduce --report '" + out + "'");
+  REQUIRE(r.code == 0);
+  CHECK(slurp(out + "/report/curves-coop.csv") == curves);
+  CHECK(slurp(out + "/report/agents-coop.csv") == agents_csv);
+  CHECK(without_rate(slurp(out + "/report/runs.csv")) == without_rate(runs_csv));
+  const std::string carried_md = slurp(out + "/report/REPORT.md");
+  CHECK_THAT(carried_md, Catch::Contains("*iac: carried from this report's earlier `curves-coop.csv`"));
+  CHECK_THAT(carried_md, Catch::Contains("*iac: carried from this report's earlier `agents-coop.csv`"));
+  CHECK_THAT(carried_md, Catch::Contains("(2 of them carried from the previous report's runs.csv"));
+
   // An experiment file that only adds a seed and changes paper values continues it ...
   std::string more = kTiny;
   more.replace(more.find("seeds = [1, 2]"), 14, "seeds = [1, 2, 3]");

@@ -106,6 +106,11 @@ done
 [[ -z $(squeue -h -j "$job" 2>/dev/null) ]] || fail "job $job still queued after 120 s: $(squeue)"
 "$seac" reproduce --status "$T/sweep" > "$T/status"
 grep -q "2 runs: 2 done" "$T/status" || { cat "$T/sweep/slurm/"task-*.out; fail "status: $(cat "$T/status")"; }
+# The array tasks wrote each run's curve.csv, what git keeps for the report.
+for d in "$T"/sweep/tiny/iac/seed*/; do
+  head -1 "$d/curve.csv" 2>/dev/null | grep -q "^timesteps,return_mean,agent0/return,.*wall_seconds$" \
+    || fail "no curve.csv in $d"
+done
 "$seac" reproduce --report "$T/sweep" > /dev/null
 grep -q "| tiny | iac | 2/2 |" "$T/sweep/report/REPORT.md" || fail "report: $(cat "$T/sweep/report/REPORT.md")"
 # Submitting again: nothing is left to run.

@@ -279,7 +279,7 @@ std::string curve_csv(const MetricsTable& t, std::size_t max_rows) {
       }
       out += ',';
     }
-    std::snprintf(buf, sizeof buf, "%.1f", wall);
+    std::snprintf(buf, sizeof buf, "%.3f", wall);
     out += buf;
     out += '\n';
   }

@@ -84,7 +84,7 @@ MetricsTable read_metrics_csv(const std::string& path);
 // A run's curve.csv: the part of its metrics.csv that a sweep report plots,
 // small enough to keep in git beside final-eval.json (metrics.csv is not).
 // Columns: timesteps, return_mean, agent<i>/return, importance_weight/mean
-// (where metrics.csv has it), then wall_seconds: the training wall time up to
+// (where metrics.csv has it), then wall_seconds (3 decimals): the training wall time up to
 // the row, summed over every row of metrics.csv (timesteps since the previous
 // row over its timesteps_per_second). Rows: every k-th of metrics.csv and
 // always its last, k the smallest that keeps at most `max_rows`. Throws

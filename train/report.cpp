@@ -178,7 +178,7 @@ std::string write_report(const std::string& sweep_dir) {
     RunCost c;
     c.timesteps = static_cast<std::int64_t>(number(out / "runs.csv", f[4]));
     c.seconds = number(out / "runs.csv", f[6]);
-    if (c.seconds > 0) previous_cost[f[0] + "/" + f[1] + "/" + f[2]] = c;
+    if (c.timesteps > 0) previous_cost[f[0] + "/" + f[1] + "/" + f[2]] = c;
   }
   int carried_costs = 0;
   for (const auto& r : runs) {
@@ -192,7 +192,7 @@ std::string write_report(const std::string& sweep_dir) {
       if (st.state == RunState::kDone) throw;
     }
     RunCost c = run_cost(r.dir);
-    if (c.seconds <= 0) {
+    if (c.timesteps == 0) {  // no curve.csv
       const auto it = previous_cost.find(r.key());
       if (it != previous_cost.end()) {
         c = it->second;

@@ -61,14 +61,14 @@ TEST_CASE("curve_csv keeps the plotted columns of at most max_rows rows and all 
   CHECK(rows[6].rfind("7700,,19.25,", 0) == 0);  // row 77 had no episode
   CHECK(rows.back().rfind("100100,,250.25,125.125,2.001,", 0) == 0);  // 1001 = 7 * 143
   char last_wall[32];
-  std::snprintf(last_wall, sizeof last_wall, ",%.1f", wall);
+  std::snprintf(last_wall, sizeof last_wall, ",%.3f", wall);
   CHECK(rows.back().substr(rows.back().rfind(',')) == last_wall);
 
   // Fewer rows than the limit: all of them; no importance weights: no such column.
   MetricsTable u;
   u.columns = {"timesteps", "return_mean", "agent0/return", "timesteps_per_second"};
   u.rows = {{100.0, 1.0, 1.0, 50.0}, {200.0, 2.0, 2.0, 100.0}};
-  CHECK(curve_csv(u, 100) == "timesteps,return_mean,agent0/return,wall_seconds\n100,1,1,2.0\n200,2,2,3.0\n");
+  CHECK(curve_csv(u, 100) == "timesteps,return_mean,agent0/return,wall_seconds\n100,1,1,2.000\n200,2,2,3.000\n");
   u.columns[1] = "eval/return_mean";
   CHECK_THROWS_WITH(curve_csv(u, 100), Catch::Contains("no return_mean column"));
 }

@@ -101,7 +101,7 @@ std::vector<std::vector<std::string>> read_own_csv(const fs::path& path, const s
     std::vector<std::string> f;
     std::stringstream ls(line);
     for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
-    if (!line.empty() && line.back() == ',') f.emplace_back();
+    if (line.back() == ',') f.emplace_back();
     if (f.size() != width)
       throw std::runtime_error(path.string() + ":" + std::to_string(lineno) + ": " + std::to_string(f.size()) +
                                " fields, expected " + std::to_string(width));
@@ -138,6 +138,14 @@ std::optional<CurveGroup> carried_group(const fs::path& csv, const std::string& 
   }
   if (g.x.empty()) return std::nullopt;
   return g;
+}
+
+// A group's rows of a curve CSV: `key` (the algorithm, and for agents-*.csv
+// which agent), runs, timesteps, mean, std; what carried_group reads back.
+void put_rows(std::ostream& csv, const std::string& key, const CurveGroup& g) {
+  for (std::size_t k = 0; k < g.x.size(); ++k)
+    csv << key << "," << g.runs << "," << fmt(g.x[k], "%.0f") << "," << fmt(g.mean[k], "%.6g") << ","
+        << fmt(g.std[k], "%.6g") << "\n";
 }
 
 void sort_by_label(std::vector<CurveGroup>& groups) {
@@ -312,10 +320,7 @@ std::string write_report(const std::string& sweep_dir) {
       // The curves as numbers too, kept in git with the figures.
       std::ostringstream csv;
       csv << kCurvesHeader << "\n";
-      for (const auto& g : groups)
-        for (std::size_t k = 0; k < g.x.size(); ++k)
-          csv << g.label << "," << g.runs << "," << fmt(g.x[k], "%.0f") << "," << fmt(g.mean[k], "%.6g") << ","
-              << fmt(g.std[k], "%.6g") << "\n";
+      for (const auto& g : groups) put_rows(csv, g.label, g);
       write_file_atomic((out / csv_name).string(), csv.str());
       plot_groups(groups, po);
       md << "![" << t.name << "](curves-" << t.name << ".png)\n\n";
@@ -348,9 +353,7 @@ std::string write_report(const std::string& sweep_dir) {
       if (!g) continue;
       std::ostringstream csv;
       csv << kWeightsHeader << "\n";
-      for (std::size_t k = 0; k < g->x.size(); ++k)
-        csv << g->label << "," << g->runs << "," << fmt(g->x[k], "%.0f") << "," << fmt(g->mean[k], "%.6g") << ","
-            << fmt(g->std[k], "%.6g") << "\n";
+      put_rows(csv, g->label, *g);
       write_file_atomic((out / wcsv).string(), csv.str());
       plot_groups({*g}, pw);
       md << "![" << t.name << " importance weights](" << wpng << ")\n\n";
@@ -390,9 +393,7 @@ std::string write_report(const std::string& sweep_dir) {
         for (CurveGroup& g : these) {
           g.colour = colour++;  // one colour per algorithm, the worst agent dashed
           g.dashed = !best;
-          for (std::size_t k = 0; k < g.x.size(); ++k)
-            csv << g.label << "," << (best ? "best" : "worst") << "," << g.runs << "," << fmt(g.x[k], "%.0f") << ","
-                << fmt(g.mean[k], "%.6g") << "," << fmt(g.std[k], "%.6g") << "\n";
+          put_rows(csv, g.label + (best ? ",best" : ",worst"), g);
           g.label += best ? " best agent" : " worst agent";
           groups.push_back(std::move(g));
         }

@@ -115,10 +115,12 @@ TEST_CASE("experiment files are parsed strictly with one-line errors", "[train][
 
 TEST_CASE("the paper's experiment file has every reference config", "[train][sweep]") {
   const Experiment e = load_experiment(std::string(SEAC_TEST_DATA) + "/../../experiments/paper.toml");
-  CHECK(e.tasks.size() == 9 + 2 + 1);  // the nine reference configs, IQL/SEQL on two of them, SMAC 3m
+  // the nine reference configs, IQL/SEQL on two of them, predator-prey, SMAC 3m
+  CHECK(e.tasks.size() == 9 + 2 + 1 + 1);
   CHECK(e.seeds.size() == 5);
   const auto runs = expand_runs(e, "OUT", {}, 1.0);
-  CHECK(runs.size() == 9 * 3 * 5 + 2 * 2 * 5 + 3 * 5);
+  CHECK(runs.size() == 9 * 3 * 5 + 2 * 2 * 5 + 3 * 5 + 3 * 5);
+  CHECK(expand_runs(e, "OUT", {"pp-sparse/snac/4"}, 1.0)[0].steps == 10'000'000);
   CHECK(expand_runs(e, "OUT", {"smac-3m-sparse/seac/0"}, 1.0)[0].steps == 10'000'000);
   CHECK(expand_runs(e, "OUT", {"lbf-12x12-2p-1f-q/seql/0"}, 1.0)[0].steps == 2'400'000);
   CHECK(expand_runs(e, "OUT", {"rware-tiny-2ag-q/iql/0"}, 1.0)[0].steps == 60'000'000);
